@@ -1,0 +1,17 @@
+"""emva: key-on control of double-magnet electromechanical valve actuators."""
+
+from .control import OPEN_LOOP, Catch, Kickoff, KeyOnLaw
+from .errors import DataFileError, EmvaInputError, ParameterError
+from .magnet import InverseSquareLaw, TabulatedForceMap, coil_currents, force_law_from_params
+from .params import Params, available_presets, load_params
+from .simulate import EventLog, Plant, SimulationOptions, Trajectory, simulate
+from .target import TargetRegion
+
+__all__ = [
+    "OPEN_LOOP", "Catch", "DataFileError", "EmvaInputError", "EventLog", "InverseSquareLaw",
+    "KeyOnLaw", "Kickoff", "ParameterError", "Params", "Plant", "SimulationOptions",
+    "TabulatedForceMap", "TargetRegion", "Trajectory", "available_presets", "coil_currents",
+    "force_law_from_params", "load_params", "simulate",
+]
+
+__version__ = "0.1.0"

@@ -1,0 +1,443 @@
+"""Parameter sets: TOML files in SI units, presets, overrides and validation.
+
+A parameter set has the sections below. Every key is documented in
+``docs/parameters.md``; :data:`SCHEMA` is the single source of truth for
+names, units, defaults and allowed ranges, and the documentation test checks
+that the two agree.
+
+Validation errors are :class:`~emva.errors.ParameterError` with a one-line
+message naming the key and what is allowed.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import tomli_w
+
+from .errors import ParameterError
+
+__all__ = [
+    "SCHEMA",
+    "Key",
+    "Params",
+    "available_presets",
+    "load_params",
+    "parse_override",
+]
+
+
+@dataclass(frozen=True)
+class Key:
+    """One parameter: its unit, default (``None`` = required) and range."""
+
+    name: str
+    unit: str
+    doc: str
+    default: Any = None
+    lo: float | None = None  # allowed range; open or closed per lo_open/hi_open
+    hi: float | None = None
+    lo_open: bool = False
+    hi_open: bool = False
+    choices: tuple[Any, ...] | None = None
+    kind: type = float
+    required_if: tuple[str, str] | None = None  # (key, value): required only then
+    hint: str = ""
+
+    def allowed(self) -> str:
+        if self.choices is not None:
+            return "one of " + ", ".join(repr(c) for c in self.choices)
+        if self.kind is str:
+            return "a string"
+        lo = "-inf" if self.lo is None else f"{self.lo:g}"
+        hi = "inf" if self.hi is None else f"{self.hi:g}"
+        left = "(" if (self.lo is None or self.lo_open) else "["
+        right = ")" if (self.hi is None or self.hi_open) else "]"
+        return f"a finite number in {left}{lo}, {hi}{right} {self.unit}".rstrip()
+
+
+def _k(name: str, unit: str, doc: str, **kw: Any) -> Key:
+    return Key(name, unit, doc, **kw)
+
+
+_MM = "lengths are in metres: did you give millimetres?"
+
+SCHEMA: dict[str, tuple[Key, ...]] = {
+    "meta": (
+        _k("name", "", "Name of the valve or parameter set.", default="", kind=str),
+        _k("description", "", "Free text.", default="", kind=str),
+        _k("provenance", "", "Where the values come from.", default="", kind=str),
+    ),
+    "plant": (
+        _k("m", "kg", "Moving mass (armature and valve).", lo=0, hi=100, lo_open=True),
+        _k("k", "N/m", "Total spring stiffness.", lo=0, hi=1e9, lo_open=True),
+        _k("xM", "m", "Distance between the two cores; x0 = xM/2 is the spring rest position.",
+           lo=0, hi=0.1, lo_open=True, hint=_MM),
+        _k("x_min", "m", "Upper stop (valve closed): smallest gap to the upper core.",
+           lo=0, hi=0.1, lo_open=True, hint=_MM),
+        _k("x_max", "m", "Lower stop (valve open): largest gap to the upper core.",
+           lo=0, hi=0.1, lo_open=True, hint=_MM),
+    ),
+    "friction": (
+        _k("Fc", "N", "Coulomb (sliding) friction force.", lo=0, hi=1e4),
+        _k("Fs", "N", "Static (breakaway) friction force; Fs >= Fc.", lo=0, hi=1e4),
+        _k("vs", "m/s", "Stribeck velocity.", lo=0, hi=100, lo_open=True),
+        _k("delta", "-", "Stribeck exponent (1 in the paper).", lo=0, hi=10, lo_open=True),
+        _k("b", "N s/m", "Viscous friction coefficient.", lo=0, hi=1e5),
+    ),
+    "impact": (
+        _k("r", "-", "Restitution coefficient at both stops: v+ = -r v-.", lo=0, hi=1),
+    ),
+    "magnet": (
+        _k("law", "", "Force law of one magnet F(i, g): 'inverse_square' "
+           "(F = a i^2 / (g + g0)^2) or 'table' (force map from a CSV file).",
+           default="inverse_square", choices=("inverse_square", "table"), kind=str),
+        _k("a", "N m^2/A^2", "Inverse-square law coefficient.", lo=0, hi=1, lo_open=True,
+           required_if=("law", "inverse_square")),
+        _k("g0", "m", "Inverse-square law gap offset (fringing, residual gap).", lo=0, hi=0.1,
+           required_if=("law", "inverse_square"), hint=_MM),
+        _k("table", "", "CSV force map with columns i (A), g (m), F (N) on a full grid; "
+           "a relative path is taken from the parameter file's folder.",
+           default="", kind=str, required_if=("law", "table")),
+        _k("Imax", "A", "Largest current either coil can carry.", lo=0, hi=1000, lo_open=True),
+    ),
+    "control": (
+        _k("K", "N", "Key-on control gain: u = K sgn(v).", default=22.0, lo=0, hi=1e4,
+           hint="the gain is a force magnitude"),
+        _k("law", "", "'paper' (u = K sgn v) or 'energy' (brakes when E > E*).",
+           default="paper", choices=("paper", "energy"), kind=str),
+        _k("eps", "m/s", "Dead-zone half width on the velocity (0 = ideal law).",
+           default=0.0, lo=0, hi=10),
+        _k("kickoff_time", "s", "Duration of each kick-off pulse (0 = no kick-off).",
+           default=1.0e-3, lo=0, hi=1),
+        _k("kickoff_force", "N", "Force requested during a kick-off pulse.",
+           default=15.0, lo=0, hi=1e4),
+        _k("kickoff_direction", "", "Direction of the first pulse.",
+           default="open", choices=("open", "closed"), kind=str),
+        _k("kickoff_pulses", "-", "1, or 2 (second pulse of opposite sign right after).",
+           default=1, choices=(1, 2), kind=int),
+        _k("catch_current", "A", "Feed-forward holding current of the catching coil.",
+           default=18.0, lo=0, hi=1000),
+    ),
+    "target": (
+        _k("stop", "", "Stop the key-on drives the valve to.", default="open",
+           choices=("open", "closed"), kind=str),
+        _k("x_open", "m", "Centre of the target region at the open stop (Omega_o).",
+           default=6.45e-3, lo=0, hi=0.1, lo_open=True, hint=_MM),
+        _k("x_closed", "m", "Centre of the target region at the closed stop (Omega_c).",
+           default=0.55e-3, lo=0, hi=0.1, lo_open=True, hint=_MM),
+        _k("rx", "m", "Position radius of the target ellipse.", default=0.4e-3, lo=0, hi=0.1,
+           lo_open=True, hint=_MM),
+        _k("rv", "m/s", "Velocity radius of the target ellipse.", default=0.1, lo=0, hi=100,
+           lo_open=True),
+        _k("t_max", "s", "Largest admissible key-on time.", default=0.1, lo=0, hi=100,
+           lo_open=True),
+    ),
+}
+
+_SECTION_DOCS = {
+    "meta": "Description of the set (free text, optional).",
+    "plant": "Spring-mass armature and its stroke.",
+    "friction": "Stribeck friction, set-valued at rest.",
+    "impact": "Impacts at the stops.",
+    "magnet": "Force law of each magnet and the current limit.",
+    "control": "Key-on controller (optional section; defaults shown).",
+    "target": "Target regions and key-on time limit (optional section).",
+}
+
+# Sections a file must contain (the others have defaults for every key).
+_REQUIRED_SECTIONS = ("plant", "friction", "impact", "magnet")
+
+
+@dataclass(frozen=True)
+class Params:
+    """A validated parameter set (SI units).
+
+    Read values as ``params["friction.Fs"]`` or ``params.friction["Fs"]``;
+    derive variants with :meth:`replace`. Instances are immutable and
+    hashable through :meth:`digest`, which keys caches.
+    """
+
+    values: Mapping[str, Mapping[str, Any]]
+    source: str = "<dict>"
+    base_dir: str = "."
+
+    # -- access ---------------------------------------------------------
+    def __getitem__(self, dotted: str) -> Any:
+        section, _, key = dotted.partition(".")
+        try:
+            return self.values[section][key]
+        except KeyError:
+            raise KeyError(dotted) from None
+
+    def __getattr__(self, section: str) -> Mapping[str, Any]:
+        if section.startswith("_") or section not in SCHEMA:
+            raise AttributeError(section)
+        return self.values[section]
+
+    @property
+    def x0(self) -> float:
+        """Spring rest position, the middle of the cores."""
+        return 0.5 * self["plant.xM"]
+
+    @property
+    def target_center(self) -> float:
+        stop = self["target.stop"]
+        return self["target.x_open"] if stop == "open" else self["target.x_closed"]
+
+    def replace(self, overrides: Mapping[str, Any] | None = None, **kw: Any) -> Params:
+        """A new validated set with ``{"section.key": value}`` changed."""
+        changes = dict(overrides or {})
+        for k, v in kw.items():
+            changes[k.replace("__", ".")] = v
+        raw = {s: dict(v) for s, v in self.values.items()}
+        for dotted, value in changes.items():
+            section, _, key = dotted.partition(".")
+            if section not in SCHEMA or not key:
+                raise ParameterError(
+                    f"{dotted}: unknown parameter (sections: {', '.join(SCHEMA)})")
+            raw.setdefault(section, {})[key] = value
+        return validate(raw, source=self.source, base_dir=self.base_dir)
+
+    def to_dict(self) -> dict[str, dict[str, Any]]:
+        return {s: dict(v) for s, v in self.values.items()}
+
+    def to_toml(self) -> str:
+        return tomli_w.dumps(self.to_dict())
+
+    def digest(self) -> str:
+        """Stable hash of the values (not of the source path)."""
+        import hashlib
+
+        d = self.to_dict()
+        d.pop("meta", None)
+        if self["magnet.law"] == "table":
+            d["magnet"]["table"] = _file_digest(self.table_path())
+        return hashlib.sha256(tomli_w.dumps(d).encode()).hexdigest()[:16]
+
+    def table_path(self) -> Path:
+        p = Path(self["magnet.table"])
+        return p if p.is_absolute() else Path(self.base_dir) / p
+
+    def __hash__(self) -> int:
+        return hash(self.digest())
+
+
+def _file_digest(path: Path) -> str:
+    import hashlib
+
+    try:
+        return hashlib.sha256(path.read_bytes()).hexdigest()[:16]
+    except OSError:
+        return "missing"
+
+
+def _check_value(section: str, key: Key, value: Any) -> Any:
+    dotted = f"{section}.{key.name}"
+    if key.kind is str:
+        if not isinstance(value, str):
+            raise ParameterError(f"{dotted} = {value!r}: expected {key.allowed()}")
+        if key.choices is not None and value not in key.choices:
+            raise ParameterError(f"{dotted} = {value!r}: expected {key.allowed()}")
+        return value
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ParameterError(f"{dotted} = {value!r}: expected {key.allowed()}")
+    if not math.isfinite(value):
+        raise ParameterError(f"{dotted} = {value}: not a finite number; expected {key.allowed()}")
+    if key.kind is int:
+        if value != int(value):
+            raise ParameterError(f"{dotted} = {value!r}: expected {key.allowed()}")
+        value = int(value)
+        if key.choices is not None and value not in key.choices:
+            raise ParameterError(f"{dotted} = {value!r}: expected {key.allowed()}")
+        return value
+    value = float(value)
+    bad = (
+        (key.lo is not None and (value < key.lo or (key.lo_open and value == key.lo)))
+        or (key.hi is not None and (value > key.hi or (key.hi_open and value == key.hi)))
+    )
+    if bad:
+        hint = f" ({key.hint})" if key.hint else ""
+        raise ParameterError(f"{dotted} = {value:g}: expected {key.allowed()}{hint}")
+    return value
+
+
+def validate(raw: Mapping[str, Any], *, source: str = "<dict>", base_dir: str = ".") -> Params:
+    """Check a nested mapping against :data:`SCHEMA`; fill defaults."""
+    if not isinstance(raw, Mapping):
+        raise ParameterError(f"{source}: a parameter set is a table of sections")
+    for section in raw:
+        if section not in SCHEMA:
+            raise ParameterError(
+                f"[{section}]: unknown section in {source}; allowed: {', '.join(SCHEMA)}")
+        if not isinstance(raw[section], Mapping):
+            raise ParameterError(f"{section}: must be a [section] table of keys in {source}")
+    for section in _REQUIRED_SECTIONS:
+        if section not in raw:
+            raise ParameterError(f"[{section}]: missing section in {source}")
+    values: dict[str, dict[str, Any]] = {}
+    for section, keys in SCHEMA.items():
+        given = dict(raw.get(section, {}))
+        known = {k.name for k in keys}
+        for name in given:
+            if name not in known:
+                raise ParameterError(
+                    f"{section}.{name}: unknown key in {source}; "
+                    f"allowed in [{section}]: {', '.join(sorted(known))}")
+        out: dict[str, Any] = {}
+        for key in keys:
+            if key.name in given:
+                out[key.name] = _check_value(section, key, given[key.name])
+            elif key.required_if is not None:
+                ref, want = key.required_if
+                ref_value = given.get(ref, _default(section, ref))
+                if ref_value == want:
+                    raise ParameterError(
+                        f"{section}.{key.name}: missing key in {source} "
+                        f"(required when {section}.{ref} = {want!r}); expected {key.allowed()}")
+                out[key.name] = key.default if key.default is not None else 0.0
+            elif key.default is None:
+                raise ParameterError(
+                    f"{section}.{key.name}: missing key in {source}; expected {key.allowed()}")
+            else:
+                out[key.name] = key.default
+        values[section] = out
+    _cross_checks(values, source)
+    return Params(values=values, source=source, base_dir=base_dir)
+
+
+def _default(section: str, name: str) -> Any:
+    for key in SCHEMA[section]:
+        if key.name == name:
+            return key.default
+    raise KeyError(name)
+
+
+def _cross_checks(v: dict[str, dict[str, Any]], source: str) -> None:
+    f, p, t = v["friction"], v["plant"], v["target"]
+    if f["Fs"] < f["Fc"]:
+        raise ParameterError(
+            f"friction.Fs = {f['Fs']:g} N is below friction.Fc = {f['Fc']:g} N: "
+            f"static friction must be >= Coulomb friction (raise Fs or lower Fc)")
+    if p["x_min"] >= p["x_max"]:
+        raise ParameterError(
+            f"plant.x_min = {p['x_min']:g} m must be below plant.x_max = {p['x_max']:g} m")
+    if p["x_max"] >= p["xM"]:
+        raise ParameterError(
+            f"plant.x_max = {p['x_max']:g} m: the lower stop must lie inside (0, xM) "
+            f"= (0, {p['xM']:g}) m")
+    x0 = 0.5 * p["xM"]
+    if not p["x_min"] < x0 < p["x_max"]:
+        raise ParameterError(
+            f"plant.xM = {p['xM']:g} m: the rest position x0 = xM/2 = {x0:g} m must lie "
+            f"between the stops ({p['x_min']:g}, {p['x_max']:g}) m")
+    for name in ("x_open", "x_closed"):
+        if not p["x_min"] <= t[name] <= p["x_max"]:
+            raise ParameterError(
+                f"target.{name} = {t[name]:g} m lies outside the stroke "
+                f"[{p['x_min']:g}, {p['x_max']:g}] m")
+    m = v["magnet"]
+    if m["law"] == "table" and not m["table"]:
+        raise ParameterError("magnet.table: missing CSV path (required when magnet.law = 'table')")
+    c = v["control"]
+    if c["catch_current"] > m["Imax"]:
+        raise ParameterError(
+            f"control.catch_current = {c['catch_current']:g} A exceeds magnet.Imax = "
+            f"{m['Imax']:g} A (lower it to at most Imax)")
+
+
+# -- loading ---------------------------------------------------------------
+def available_presets() -> list[str]:
+    folder = resources.files("emva") / "presets"
+    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
+
+
+def _read_toml_text(text: str, source: str) -> dict[str, Any]:
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError(f"{source}: not a valid TOML file ({exc})") from None
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """``"friction.Fc=3.5"`` -> ``("friction.Fc", 3.5)``. Values are TOML."""
+    if "=" not in text:
+        raise ParameterError(f"--set {text!r}: expected section.key=value, e.g. friction.Fc=3.5")
+    key, _, value = text.partition("=")
+    key, value = key.strip(), value.strip()
+    if key.count(".") != 1:
+        raise ParameterError(f"--set {text!r}: the key must be section.key, e.g. friction.Fc")
+    low = value.lower()
+    if low in ("nan", "+nan", "-nan", "inf", "+inf", "-inf"):
+        parsed: Any = float(low)
+    else:
+        try:
+            parsed = tomllib.loads(f"v = {value}")["v"]
+        except tomllib.TOMLDecodeError:
+            parsed = value  # a bare word: a string choice such as law=table
+    return key, parsed
+
+
+def load_params(
+    path: str | Path | None = None,
+    *,
+    preset: str | None = None,
+    overrides: Iterable[str] | Mapping[str, Any] | None = None,
+) -> Params:
+    """Load a parameter file or a shipped preset (default ``dibernardo2012``).
+
+    ``overrides`` are ``"section.key=value"`` strings or a mapping.
+    """
+    if path is not None and preset is not None:
+        raise ParameterError("give either a parameter file or a preset, not both")
+    if path is not None:
+        p = Path(path)
+        try:
+            text = p.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            raise ParameterError(f"{path}: cannot read the parameter file ({exc})") from None
+        raw = _read_toml_text(text, str(path))
+        source, base_dir = str(path), str(p.resolve().parent)
+    else:
+        name = preset or "dibernardo2012"
+        if name not in available_presets():
+            raise ParameterError(
+                f"--preset {name}: unknown preset; available: {', '.join(available_presets())}")
+        res = resources.files("emva") / "presets" / f"{name}.toml"
+        raw = _read_toml_text(res.read_text(encoding="utf-8"), f"preset {name}")
+        source = f"preset {name}"
+        base_dir = str(Path(str(res)).parent)
+    params = validate(raw, source=source, base_dir=base_dir)
+    if overrides:
+        if isinstance(overrides, Mapping):
+            changes = dict(overrides)
+        else:
+            changes = dict(parse_override(o) for o in overrides)
+        params = params.replace(changes)
+    return params
+
+
+def describe_schema() -> list[dict[str, Any]]:
+    """Rows (section, key, unit, default, allowed, doc) for documentation."""
+    rows = []
+    for section, keys in SCHEMA.items():
+        for key in keys:
+            rows.append({
+                "section": section, "key": key.name, "unit": key.unit,
+                "default": key.default, "allowed": key.allowed(), "doc": key.doc,
+                "section_doc": _SECTION_DOCS[section],
+            })
+    return rows
+
+
+def replace_values(params: Params, **sections: Mapping[str, Any]) -> Params:
+    """``replace_values(p, friction={"Fc": 3})``: section-wise variant of replace."""
+    flat = {f"{s}.{k}": v for s, kv in sections.items() for k, v in kv.items()}
+    return params.replace(flat)
+
