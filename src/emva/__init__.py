@@ -1,6 +1,6 @@
 """emva: key-on control of double-magnet electromechanical valve actuators."""
 
-from .control import OPEN_LOOP, Catch, Kickoff, KeyOnLaw
+from .control import OPEN_LOOP, Catch, KeyOnLaw, Kickoff
 from .errors import DataFileError, EmvaInputError, ParameterError
 from .magnet import InverseSquareLaw, TabulatedForceMap, coil_currents, force_law_from_params
 from .params import Params, available_presets, load_params

@@ -130,7 +130,7 @@ def u_request(C, phase, t, s, dz, eside):
     """Control force requested before saturation (constant on a segment)."""
     if phase == PH_KICK:
         sign = C[C_KICK_DIR]
-        if t >= C[C_KICK_T]:
+        if C[C_KICK_N] == 2.0 and t >= C[C_KICK_T]:
             sign = -sign
         return sign * C[C_KICK_F]
     law = int(C[C_LAW])
@@ -172,6 +172,16 @@ def saturated(P, C, bound, u, x):
         return 0
     d = 1 if u > 0.0 else -1
     return 1 if abs(u) > bound_towards(P, bound, x, d) else 0
+
+
+@nb.njit(cache=True, inline="always")
+def segment_u(P, bound, x, ur, sat):
+    """Applied force on an ordinary segment: the constant request or a bound."""
+    if sat == 0:
+        return ur
+    if ur > 0.0:
+        return curve_eval(bound, P[P_XM] - x)
+    return -curve_eval(bound, x)
 
 
 @nb.njit(cache=True, inline="always")
@@ -358,11 +368,13 @@ def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out,
             info[I_VK] = v
 
     h = O[O_H0]
+    have_k1 = False
+    kx1 = 0.0
+    kv1 = 0.0
     qx = np.zeros(4)
     qv = np.zeros(4)
     kinds = np.array([EV_TURN, EV_IMPACT, EV_SAT_ON, EV_DZ_IN, EV_ENERGY, EV_TARGET,
                       EV_SLIDE_END])
-    g0 = np.zeros(kinds.size)
     active = np.zeros(kinds.size, dtype=np.bool_)
 
     while status == ST_RUNNING:
@@ -376,6 +388,7 @@ def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out,
 
         if s == 0:
             # at rest: nothing changes before the next time event
+            have_k1 = False
             while i_out < n_out and t_out[i_out] <= t_next:
                 out_x[i_out] = x
                 out_v[i_out] = 0.0
@@ -431,40 +444,51 @@ def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out,
             status = ST_MAX_STEPS
             break
 
-        u1 = u_applied(P, C, bound, catch, phase, t, x, v, s, dz, eside, sat)
-        kx1 = v
-        kv1 = accel(P, x, v, s, u1)
+        generic = phase == PH_CATCH or (law == LAW_ENERGY and eside == 0)
+        if not have_k1:  # first stage, unless reused (FSAL, or after a rejection)
+            u1 = (u_applied(P, C, bound, catch, phase, t, x, v, s, dz, eside, sat)
+                  if generic else segment_u(P, bound, x, ur, sat))
+            kx1 = v
+            kv1 = accel(P, x, v, s, u1)
+            n_rhs += 1
+            have_k1 = True
         xs = x + h * A21 * kx1
         vs_ = v + h * A21 * kv1
-        u2 = u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
+        u2 = (u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
+              if generic else segment_u(P, bound, xs, ur, sat))
         kx2 = vs_
         kv2 = accel(P, xs, vs_, s, u2)
         xs = x + h * (A31 * kx1 + A32 * kx2)
         vs_ = v + h * (A31 * kv1 + A32 * kv2)
-        u3 = u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
+        u3 = (u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
+              if generic else segment_u(P, bound, xs, ur, sat))
         kx3 = vs_
         kv3 = accel(P, xs, vs_, s, u3)
         xs = x + h * (A41 * kx1 + A42 * kx2 + A43 * kx3)
         vs_ = v + h * (A41 * kv1 + A42 * kv2 + A43 * kv3)
-        u4 = u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
+        u4 = (u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
+              if generic else segment_u(P, bound, xs, ur, sat))
         kx4 = vs_
         kv4 = accel(P, xs, vs_, s, u4)
         xs = x + h * (A51 * kx1 + A52 * kx2 + A53 * kx3 + A54 * kx4)
         vs_ = v + h * (A51 * kv1 + A52 * kv2 + A53 * kv3 + A54 * kv4)
-        u5 = u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
+        u5 = (u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
+              if generic else segment_u(P, bound, xs, ur, sat))
         kx5 = vs_
         kv5 = accel(P, xs, vs_, s, u5)
         xs = x + h * (A61 * kx1 + A62 * kx2 + A63 * kx3 + A64 * kx4 + A65 * kx5)
         vs_ = v + h * (A61 * kv1 + A62 * kv2 + A63 * kv3 + A64 * kv4 + A65 * kv5)
-        u6 = u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
+        u6 = (u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
+              if generic else segment_u(P, bound, xs, ur, sat))
         kx6 = vs_
         kv6 = accel(P, xs, vs_, s, u6)
         x_new = x + h * (B1 * kx1 + B3 * kx3 + B4 * kx4 + B5 * kx5 + B6 * kx6)
         v_new = v + h * (B1 * kv1 + B3 * kv3 + B4 * kv4 + B5 * kv5 + B6 * kv6)
-        u7 = u_applied(P, C, bound, catch, phase, t, x_new, v_new, s, dz, eside, sat)
+        u7 = (u_applied(P, C, bound, catch, phase, t, x_new, v_new, s, dz, eside, sat)
+              if generic else segment_u(P, bound, x_new, ur, sat))
         kx7 = v_new
         kv7 = accel(P, x_new, v_new, s, u7)
-        n_rhs += 7
+        n_rhs += 6
         ex = h * (E1 * kx1 + E3 * kx3 + E4 * kx4 + E5 * kx5 + E6 * kx6 + E7 * kx7)
         evv = h * (E1 * kv1 + E3 * kv3 + E4 * kv4 + E5 * kv5 + E6 * kv6 + E7 * kv7)
         scx = atol_x + rtol * max(abs(x), abs(x_new))
@@ -509,7 +533,6 @@ def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out,
             if not active[e]:
                 continue
             kind = kinds[e]
-            ga = _event_value(kind, P, C, T, bound, x, v, s, ur)
             gb = _event_value(kind, P, C, T, bound, x_new, v_new, s, ur)
             # side of the surface the segment is on
             if kind == EV_TURN or kind == EV_IMPACT or kind == EV_TARGET or kind == EV_SLIDE_END:
@@ -521,11 +544,11 @@ def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out,
             else:
                 side = float(eside)
             lo = 0.0
-            glo = side * ga
             hi = -1.0
             if side * gb <= 0.0 and not (kind == EV_TARGET and gb == 0.0):
                 hi = 1.0
-            elif kind == EV_TARGET:
+            elif kind == EV_TARGET and abs(0.5 * (x + x_new) - T[T_XC]) < (
+                    T[T_RX] + 0.5 * h * (abs(v) + abs(v_new))):
                 # grazing entries inside one step
                 for q in range(1, 4):
                     xq, vq = _dense(x, v, h, qx, qv, 0.25 * q)
@@ -536,6 +559,7 @@ def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out,
                 continue
             if hi > best_theta:
                 continue
+            glo = side * _event_value(kind, P, C, T, bound, x, v, s, ur)
             if glo <= 0.0:
                 # already on the surface at the step start (numerical residue)
                 if kind == EV_TURN or kind == EV_IMPACT:
@@ -597,7 +621,10 @@ def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out,
             x = x_new
             v = v_new
             h = h_next
+            kx1 = kx7
+            kv1 = kv7
             if last:
+                have_k1 = False
                 if t >= t_end:
                     status = ST_COMPLETED
                     break
@@ -620,27 +647,32 @@ def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out,
         if h_ev > 0.0:
             xs = x + h_ev * A21 * kx1
             vs_ = v + h_ev * A21 * kv1
-            u2 = u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
+            u2 = (u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
+              if generic else segment_u(P, bound, xs, ur, sat))
             kx2 = vs_
             kv2 = accel(P, xs, vs_, s, u2)
             xs = x + h_ev * (A31 * kx1 + A32 * kx2)
             vs_ = v + h_ev * (A31 * kv1 + A32 * kv2)
-            u3 = u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
+            u3 = (u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
+              if generic else segment_u(P, bound, xs, ur, sat))
             kx3 = vs_
             kv3 = accel(P, xs, vs_, s, u3)
             xs = x + h_ev * (A41 * kx1 + A42 * kx2 + A43 * kx3)
             vs_ = v + h_ev * (A41 * kv1 + A42 * kv2 + A43 * kv3)
-            u4 = u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
+            u4 = (u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
+              if generic else segment_u(P, bound, xs, ur, sat))
             kx4 = vs_
             kv4 = accel(P, xs, vs_, s, u4)
             xs = x + h_ev * (A51 * kx1 + A52 * kx2 + A53 * kx3 + A54 * kx4)
             vs_ = v + h_ev * (A51 * kv1 + A52 * kv2 + A53 * kv3 + A54 * kv4)
-            u5 = u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
+            u5 = (u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
+              if generic else segment_u(P, bound, xs, ur, sat))
             kx5 = vs_
             kv5 = accel(P, xs, vs_, s, u5)
             xs = x + h_ev * (A61 * kx1 + A62 * kx2 + A63 * kx3 + A64 * kx4 + A65 * kx5)
             vs_ = v + h_ev * (A61 * kv1 + A62 * kv2 + A63 * kv3 + A64 * kv4 + A65 * kv5)
-            u6 = u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
+            u6 = (u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
+              if generic else segment_u(P, bound, xs, ur, sat))
             kx6 = vs_
             kv6 = accel(P, xs, vs_, s, u6)
             n_rhs += 5
@@ -661,6 +693,7 @@ def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out,
         t = t_ev
         x = x_ev
         v = v_ev
+        have_k1 = False
         h = max(h_next, 1e-9) if h_ev > 0.0 else h
         kind = kinds[best]
         log_kind = kind

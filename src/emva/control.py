@@ -106,4 +106,5 @@ class Catch:
 
     @classmethod
     def from_params(cls, params) -> Catch:
-        return cls(params["control.catch_current"], params["target.stop"])
+        current = min(params["control.catch_current"], params["magnet.Imax"])
+        return cls(current, params["target.stop"])

@@ -122,7 +122,8 @@ SCHEMA: dict[str, tuple[Key, ...]] = {
            default="open", choices=("open", "closed"), kind=str),
         _k("kickoff_pulses", "-", "1, or 2 (second pulse of opposite sign right after).",
            default=1, choices=(1, 2), kind=int),
-        _k("catch_current", "A", "Feed-forward holding current of the catching coil.",
+        _k("catch_current", "A",
+           "Feed-forward holding current of the catching coil (limited to Imax).",
            default=18.0, lo=0, hi=1000),
     ),
     "target": (
@@ -345,11 +346,6 @@ def _cross_checks(v: dict[str, dict[str, Any]], source: str) -> None:
     m = v["magnet"]
     if m["law"] == "table" and not m["table"]:
         raise ParameterError("magnet.table: missing CSV path (required when magnet.law = 'table')")
-    c = v["control"]
-    if c["catch_current"] > m["Imax"]:
-        raise ParameterError(
-            f"control.catch_current = {c['catch_current']:g} A exceeds magnet.Imax = "
-            f"{m['Imax']:g} A (lower it to at most Imax)")
 
 
 # -- loading ---------------------------------------------------------------

@@ -35,7 +35,7 @@ class SimulationOptions:
     the run, which then ends with that status.
     """
 
-    rtol: float = 1e-9
+    rtol: float = 1e-8
     atol_x: float = 1e-12
     atol_v: float = 1e-9
     h_max: float = 2e-4
@@ -276,13 +276,18 @@ def simulate(
     catch_curve = (plant.gap_curve(catch.current).data if catch is not None else plant.bound)
     n = t_out.size
     out_x, out_v, out_u = np.zeros(n), np.zeros(n), np.zeros(n)
-    m = options.max_events
-    ev_t, ev_kind = np.zeros(m), np.zeros(m, dtype=np.int64)
-    ev_x, ev_v = np.zeros(m), np.zeros(m)
-    info = np.zeros(K.I_SIZE)
-    status = K.simulate_kernel(plant.P, C, T, options.pack(), plant.bound, catch_curve,
-                               x_init, float(v_init), float(t_start), float(t_end), t_out,
-                               out_x, out_v, out_u, ev_t, ev_kind, ev_x, ev_v, info)
+    # The event buffer is sized for the expected count (a few per half
+    # period); a run that fills it is redone once with the full allowance.
+    guess = 512 + int(4000.0 * (t_end - t_start))
+    for m in (min(guess, options.max_events), options.max_events):
+        ev_t, ev_kind = np.zeros(m), np.zeros(m, dtype=np.int64)
+        ev_x, ev_v = np.zeros(m), np.zeros(m)
+        info = np.zeros(K.I_SIZE)
+        status = K.simulate_kernel(plant.P, C, T, options.pack(), plant.bound, catch_curve,
+                                   x_init, float(v_init), float(t_start), float(t_end), t_out,
+                                   out_x, out_v, out_u, ev_t, ev_kind, ev_x, ev_v, info)
+        if status != K.ST_MAX_EVENTS:
+            break
     ne = int(info[K.I_NEVENTS])
     n_out = int(info[K.I_NOUT])
     events = EventLog(ev_t[:ne].copy(), ev_kind[:ne].copy(), ev_x[:ne].copy(), ev_v[:ne].copy())

@@ -1,0 +1,74 @@
+"""``emva keyon``: the first-lift manoeuvre, its specification check and catch."""
+
+from __future__ import annotations
+
+from ..keyon import PAPER_EXPERIMENT, keyon_many
+from ._common import (
+    PLOT_SUFFIXES,
+    add_output_args,
+    add_param_args,
+    check_output_path,
+    params_from_args,
+    positive_float,
+    print_json,
+)
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "keyon", help="key-on manoeuvre: reach the target region, check the spec, catch",
+        description="Drive the valve from rest at x0 into the target region with the "
+        "energy-based key-on law, check t_n <= t_k <= t_max and the coil currents, then "
+        "catch it on the stop.")
+    add_param_args(p)
+    p.add_argument("--K", type=positive_float("--K"), nargs="+", metavar="N",
+                   help="control gain(s) (N); several gains run in parallel")
+    p.add_argument("--target", choices=("open", "closed"), help="target stop "
+                   "(default target.stop)")
+    p.add_argument("--law", choices=("paper", "energy"), help="control law "
+                   "(default control.law)")
+    p.add_argument("--imax", type=positive_float("--imax"), metavar="A",
+                   help="current limit (A), default magnet.Imax")
+    p.add_argument("--no-catch", action="store_true", help="stop at the target entry")
+    p.add_argument("--workers", type=int, default=None, help="parallel processes")
+    add_output_args(p)
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    params = params_from_args(args)
+    if args.imax is not None:
+        params = params.replace({"magnet.Imax": args.imax})
+    plot = check_output_path(args.plot, PLOT_SUFFIXES, "--plot")
+    gains = args.K if args.K else [params["control.K"]]
+    results = keyon_many(params, gains, target=args.target, law=args.law,
+                         catch=not args.no_catch, workers=args.workers,
+                         keep_trajectory=plot is not None)
+    if plot is not None:
+        results[-1].plot(plot)
+    if args.json:
+        rows = [r.to_dict() for r in results]
+        print_json(rows if args.K and len(args.K) > 1 else rows[0])
+        return 0
+    print(f"natural rise time t_n = {results[0].t_n * 1e3:.3f} ms, "
+          f"t_max = {results[0].t_max * 1e3:.1f} ms, Imax = {results[0].imax:g} A")
+    print(f"{'K (N)':>7} {'reached':>7} {'t_k (ms)':>9} {'x_k (mm)':>9} {'v_k (m/s)':>9} "
+          f"{'i_u (A)':>8} {'i_l (A)':>8} {'spec':>5} {'caught':>6} {'t_seat (ms)':>11} "
+          f"{'v_seat':>7}")
+    for r in results:
+        print(f"{r.K:7.3f} {str(r.reached):>7} {r.t_k * 1e3:9.2f} {r.x_k * 1e3:9.3f} "
+              f"{r.v_k:9.3f} {r.i_upper_max:8.2f} {r.i_lower_max:8.2f} "
+              f"{'ok' if r.spec_ok else 'FAIL':>5} {str(r.caught):>6} {r.t_seat * 1e3:11.2f} "
+              f"{r.v_seat:7.3f}")
+        for reason in r.spec_failures:
+            print(f"        {reason}")
+    exp = PAPER_EXPERIMENT
+    for r in results:
+        if r.K == exp["K"] and r.target == "open":
+            print(f"paper's experiment at K = 22 N: entry x = {exp['x_k'] * 1e3:.2f} mm, "
+                  f"v = {exp['v_k']:.2f} m/s, whole opening {exp['t_open'] * 1e3:.1f} ms; "
+                  f"model: x = {r.x_k * 1e3:.2f} mm, v = {r.v_k:.2f} m/s, "
+                  f"t_k = {r.t_k * 1e3:.1f} ms, opening {r.t_seat * 1e3:.1f} ms")
+    if plot is not None:
+        print(f"figure: {plot}")
+    return 0

@@ -1,0 +1,197 @@
+"""The key-on manoeuvre: first lift from rest to a target region, then catch.
+
+:func:`keyon` runs the closed loop of eqs. (16)-(20) from rest at ``x0``
+(released by the kick-off), locates the key-on time ``t_k`` (first entry
+into ``Omega``) as an event, checks the specification (8) and, unless
+asked not to, simulates the catch until the armature is held on the stop.
+:func:`keyon_many` does the same for several gains in parallel.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from .control import Catch, KeyOnLaw
+from .errors import ParameterError
+from .magnet import coil_currents, force_law_from_params
+from .params import Params
+from .simulate import Plant, SimulationOptions, Trajectory, simulate
+from .target import TargetRegion
+
+__all__ = ["KeyOnResult", "keyon", "keyon_many", "natural_rise_time"]
+
+#: Reported by the paper for its prototype at K = 22 N (Section VI-B).
+PAPER_EXPERIMENT = {"K": 22.0, "x_k": 6.17e-3, "v_k": 0.07, "t_open": 70.2e-3}
+
+
+def natural_rise_time(params: Params) -> float:
+    """Time of the free, undamped valve from rest at one stop to the other.
+
+    The armature released at the opposite stop swings through ``x0``; with
+    symmetric stops this is half a period, ``pi sqrt(m / k)``.
+    """
+    w = math.sqrt(params["plant.k"] / params["plant.m"])
+    x0 = params.x0
+    a = max(x0 - params["plant.x_min"], params["plant.x_max"] - x0)
+    b = min(x0 - params["plant.x_min"], params["plant.x_max"] - x0)
+    # from rest at amplitude a the far stop at distance b is reached at
+    # w t = pi - arccos(b / a)
+    return (math.pi - math.acos(b / a)) / w
+
+
+@dataclass(frozen=True)
+class KeyOnResult:
+    """Outcome of one key-on manoeuvre (SI units).
+
+    ``reached``: the trajectory entered ``Omega`` before ``t_end``; ``t_k``,
+    ``x_k``, ``v_k``: the entry time and state; ``spec_ok``: eq. (8) holds
+    (``t_n <= t_k <= t_max`` and both currents within ``[0, Imax]`` during the
+    key-on phase); ``caught``: the catching coil then held the armature on
+    the stop; ``t_seat``: when it came to rest there (the whole first
+    opening); ``v_seat``: its first landing speed on the stop.
+    """
+
+    K: float
+    imax: float
+    law: str
+    target: str
+    reached: bool
+    t_k: float
+    x_k: float
+    v_k: float
+    t_n: float
+    t_max: float
+    spec_ok: bool
+    spec_failures: tuple[str, ...]
+    i_upper_max: float
+    i_lower_max: float
+    current_saturated: bool
+    caught: bool
+    t_seat: float
+    v_seat: float
+    trajectory: Trajectory | None = field(default=None, repr=False, compare=False)
+
+    def to_dict(self) -> dict:
+        keys = ("K", "imax", "law", "target", "reached", "t_k", "x_k", "v_k", "spec_ok",
+                "i_upper_max", "i_lower_max", "current_saturated", "caught", "t_seat",
+                "v_seat", "t_n", "t_max")
+        out = {k: getattr(self, k) for k in keys}
+        out["spec_failures"] = list(self.spec_failures)
+        return out
+
+    def plot(self, path=None):
+        from .plotting.keyon import plot_keyon
+
+        return plot_keyon(self, path)
+
+
+def _check_inputs(params: Params, K: float, target: str, law: str) -> None:
+    if not math.isfinite(K) or K < 0:
+        raise ParameterError(f"control.K = {K:g}: expected a finite gain >= 0 N")
+    if target not in ("open", "closed"):
+        raise ParameterError(f"target.stop = {target!r}: expected 'open' or 'closed'")
+    if law not in ("paper", "energy"):
+        raise ParameterError(f"control.law = {law!r}: expected 'paper' or 'energy'")
+
+
+def keyon(
+    params: Params,
+    K: float | None = None,
+    *,
+    target: str | None = None,
+    law: str | None = None,
+    catch: bool = True,
+    t_end: float | None = None,
+    samples: int = 20001,
+    control: KeyOnLaw | None = None,
+    options: SimulationOptions | None = None,
+    keep_trajectory: bool = True,
+    plant: Plant | None = None,
+) -> KeyOnResult:
+    """Run the key-on manoeuvre with gain ``K`` (default ``control.K``).
+
+    The valve starts at rest at ``x0``; the kick-off of ``[control]``
+    releases it (a kick-off towards the target's stop, unless the file says
+    otherwise). ``t_end`` defaults to ``t_max`` plus time for the catch.
+    """
+    target = target or params["target.stop"]
+    law = law or params["control.law"]
+    control = control or KeyOnLaw.from_params(params)
+    K = control.K if K is None else float(K)
+    _check_inputs(params, K, target, law)
+    control = replace(control, K=K, law=law)
+    region = TargetRegion.from_params(params, target)
+    t_max = params["target.t_max"]
+    t_end = 2.0 * t_max + 0.05 if t_end is None else t_end
+    catch_obj = replace(Catch.from_params(params), stop=target) if catch else None
+    traj = simulate(params, control, x_init=params.x0, v_init=0.0, t_end=t_end,
+                    t_eval=samples, target=region, stop_at_target=not catch, catch=catch_obj,
+                    options=options, plant=plant)
+    t_n = natural_rise_time(params)
+    imax = params["magnet.Imax"]
+    entry = traj.entry
+    reached = entry is not None
+    t_k = entry.t if reached else math.nan
+
+    # coil currents of the key-on phase by force-to-current inversion
+    phase = traj.t <= t_k if reached else np.ones(traj.t.size, dtype=bool)
+    split = coil_currents(force_law_from_params(params), traj.u[phase], traj.x[phase],
+                          params["plant.xM"], imax)
+    i_up = float(split.i_upper.max(initial=0.0))
+    i_lo = float(split.i_lower.max(initial=0.0))
+
+    failures = []
+    if not reached:
+        failures.append("target not reached")
+    else:
+        if t_k < t_n:
+            failures.append(f"t_k = {t_k:.4g} s below the natural rise time {t_n:.4g} s")
+        if t_k > t_max:
+            failures.append(f"t_k = {t_k:.4g} s above t_max = {t_max:.4g} s")
+    if split.any_saturated:
+        failures.append(f"coil current above Imax = {imax:g} A")
+
+    caught = False
+    t_seat = v_seat = math.nan
+    if catch and reached:
+        caught = traj.status == "held"
+        if caught:
+            t_seat = traj.final["t"]
+        stop_x = params["plant.x_max"] if target == "open" else params["plant.x_min"]
+        ev = traj.events.of_kind("impact", "rest_on_stop")
+        after = (ev.t >= t_k) & np.isclose(ev.x, stop_x, rtol=0, atol=1e-12)
+        if np.any(after):
+            j = int(np.argmax(after))
+            v_seat = float(abs(ev.v[j]))
+    return KeyOnResult(
+        K=K, imax=imax, law=law, target=target, reached=reached, t_k=t_k,
+        x_k=entry.x if reached else math.nan, v_k=entry.v if reached else math.nan,
+        t_n=t_n, t_max=t_max, spec_ok=not failures, spec_failures=tuple(failures),
+        i_upper_max=i_up, i_lower_max=i_lo, current_saturated=split.any_saturated,
+        caught=caught, t_seat=t_seat, v_seat=v_seat,
+        trajectory=traj if keep_trajectory else None,
+    )
+
+
+def _keyon_job(args: tuple) -> KeyOnResult:
+    params, K, kw = args
+    return keyon(params, K, **kw)
+
+
+def keyon_many(params: Params, gains: Sequence[float], *, workers: int | None = None,
+               **kw) -> list[KeyOnResult]:
+    """:func:`keyon` for each gain; several gains run in parallel processes."""
+    gains = [float(k) for k in gains]
+    for k in gains:
+        _check_inputs(params, k, kw.get("target") or params["target.stop"],
+                      kw.get("law") or params["control.law"])
+    jobs = [(params, k, kw) for k in gains]
+    if workers == 1 or len(jobs) == 1:
+        return [_keyon_job(j) for j in jobs]
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        return list(pool.map(_keyon_job, jobs))
