@@ -2,6 +2,7 @@
 
 from .control import OPEN_LOOP, Catch, KeyOnLaw, Kickoff
 from .errors import DataFileError, EmvaInputError, ParameterError
+from .keyon import KeyOnResult, keyon, keyon_many, natural_rise_time
 from .magnet import InverseSquareLaw, TabulatedForceMap, coil_currents, force_law_from_params
 from .params import Params, available_presets, load_params
 from .simulate import EventLog, Plant, SimulationOptions, Trajectory, simulate
@@ -12,6 +13,7 @@ __all__ = [
     "KeyOnLaw", "Kickoff", "ParameterError", "Params", "Plant", "SimulationOptions",
     "TabulatedForceMap", "TargetRegion", "Trajectory", "available_presets", "coil_currents",
     "force_law_from_params", "load_params", "simulate",
+    "KeyOnResult", "keyon", "keyon_many", "natural_rise_time",
 ]
 
 __version__ = "0.1.0"

@@ -149,15 +149,21 @@ def u_applied(P, C, bound, catch, phase, t, x, v, s, dz, eside, sat):
         g = P[P_XM] - x if d > 0 else x
         return d * curve_eval(catch, g)
     if eside == 0 and int(C[C_LAW]) == LAW_ENERGY and phase == PH_KEYON and s != 0:
-        # sliding on E = E*: the equivalent control cancels friction
+        # sliding on E = E*: the equivalent control cancels friction, within
+        # the gain and the coil bound (leaving the surface is an event)
         u = friction_moving(P, s, v)
         lim = C[C_K]
+        if C[C_SATURATE] != 0.0:
+            d = 1 if u > 0.0 else -1
+            bd = bound_towards(P, bound, x, d)
+            if bd < lim:
+                lim = bd
         if u > lim:
-            u = lim
-        elif u < -lim:
-            u = -lim
-    else:
-        u = u_request(C, phase, t, s, dz, eside)
+            return lim
+        if u < -lim:
+            return -lim
+        return u
+    u = u_request(C, phase, t, s, dz, eside)
     if sat == 1:
         if u > 0.0:
             return bound_towards(P, bound, x, 1)
