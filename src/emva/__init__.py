@@ -5,8 +5,16 @@ from .errors import DataFileError, EmvaInputError, ParameterError
 from .keyon import KeyOnResult, keyon, keyon_many, natural_rise_time
 from .magnet import InverseSquareLaw, TabulatedForceMap, coil_currents, force_law_from_params
 from .params import Params, available_presets, load_params
+from .robustness import (
+    CornerResult,
+    MonteCarloResult,
+    friction_corners,
+    load_distributions,
+    monte_carlo,
+)
 from .simulate import EventLog, Plant, SimulationOptions, Trajectory, simulate
 from .target import TargetRegion
+from .tuning import GainInterval, ImpactLimit, TuningResult, tune
 
 __all__ = [
     "OPEN_LOOP", "Catch", "DataFileError", "EmvaInputError", "EventLog", "InverseSquareLaw",
@@ -14,6 +22,8 @@ __all__ = [
     "TabulatedForceMap", "TargetRegion", "Trajectory", "available_presets", "coil_currents",
     "force_law_from_params", "load_params", "simulate",
     "KeyOnResult", "keyon", "keyon_many", "natural_rise_time",
+    "CornerResult", "MonteCarloResult", "friction_corners", "load_distributions", "monte_carlo",
+    "GainInterval", "ImpactLimit", "TuningResult", "tune",
 ]
 
 __version__ = "0.1.0"

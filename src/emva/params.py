@@ -117,7 +117,7 @@ SCHEMA: dict[str, tuple[Key, ...]] = {
         _k("kickoff_time", "s", "Duration of each kick-off pulse (0 = no kick-off).",
            default=1.0e-3, lo=0, hi=1),
         _k("kickoff_force", "N", "Force requested during a kick-off pulse.",
-           default=15.0, lo=0, hi=1e4),
+           default=20.0, lo=0, hi=1e4),
         _k("kickoff_direction", "", "Direction of the first pulse.",
            default="open", choices=("open", "closed"), kind=str),
         _k("kickoff_pulses", "-", "1, or 2 (second pulse of opposite sign right after).",
@@ -140,6 +140,46 @@ SCHEMA: dict[str, tuple[Key, ...]] = {
         _k("t_max", "s", "Largest admissible key-on time.", default=0.1, lo=0, hi=100,
            lo_open=True),
     ),
+    "coil": (
+        _k("R", "ohm", "Resistance of each coil.", default=0.5, lo=0, hi=100, lo_open=True),
+        _k("L_leak", "H", "Gap-independent (leakage) part of the coil inductance "
+           "L(g) = L_leak + L_c / (g + L_g0).", default=0.2e-3, lo=0, hi=10),
+        _k("L_c", "H m", "Gap-dependent inductance coefficient (2 a of the inverse-square "
+           "law would be the linear-magnetics value; see docs/digital.md).", default=2.0e-6,
+           lo=0, hi=1),
+        _k("L_g0", "m", "Gap offset of the inductance law.", default=1.0e-3, lo=0, hi=0.1,
+           hint=_MM),
+        _k("V", "V", "Supply (battery) voltage of the coil drivers.", default=12.0, lo=0,
+           hi=1000, lo_open=True),
+        _k("band", "A", "Inner hysteresis band (half width): supply on below iref - band, "
+           "freewheel above iref + band.", default=0.25, lo=0, hi=100, lo_open=True),
+        _k("outer_band", "A", "Outer hysteresis band: reverse voltage above iref + outer_band "
+           "(must exceed band).", default=0.5, lo=0, hi=100, lo_open=True),
+    ),
+    "sensor": (
+        _k("sample_period", "s", "Period of the digital control task (zero-order hold).",
+           default=70e-6, lo=0, hi=0.01, lo_open=True),
+        _k("bandwidth", "Hz", "First-order bandwidth of the position sensor "
+           "(0 = ideal sensor, no lag).", default=37e3, lo=0, hi=1e9),
+        _k("noise_std", "m", "Standard deviation of the Gaussian noise on each reading.",
+           default=2.0e-6, lo=0, hi=1e-3, hint=_MM),
+        _k("quantum", "m", "Quantisation step of the reading (0 = none); default "
+           "10 mm / 4096, a 12-bit converter over the sensor range.",
+           default=10e-3 / 4096, lo=0, hi=1e-3, hint=_MM),
+        _k("range", "m", "Measuring range of the sensor, from 0; readings are clipped to it.",
+           default=10e-3, lo=0, hi=1, lo_open=True, hint=_MM),
+        _k("offset", "m", "Sensor reading minus x (mounting offset).", default=0.0,
+           lo=-0.1, hi=0.1, hint=_MM),
+        _k("seed", "-", "Seed of the measurement noise (same seed, same run).", default=0,
+           kind=int),
+        _k("filter_order", "-", "Order of the Butterworth low-pass of the velocity "
+           "estimator (0 = plain backward difference).", default=2,
+           choices=(0, 1, 2, 3, 4, 5, 6), kind=int),
+        _k("filter_cutoff", "Hz", "Cut-off frequency of the velocity estimator's low-pass "
+           "(below the Nyquist frequency).", default=1000.0, lo=0, hi=1e6, lo_open=True),
+        _k("eps_sigmas", "-", "Dead-zone width in standard deviations of the estimated "
+           "velocity's noise, used when no eps is given.", default=3.0, lo=0, hi=100),
+    ),
 }
 
 _SECTION_DOCS = {
@@ -150,6 +190,9 @@ _SECTION_DOCS = {
     "magnet": "Force law of each magnet and the current limit.",
     "control": "Key-on controller (optional section; defaults shown).",
     "target": "Target regions and key-on time limit (optional section).",
+    "coil": "Coil drivers of the digital loop (optional section; docs/digital.md).",
+    "sensor": "Position sensor, sampling and velocity estimator of the digital loop "
+              "(optional section; docs/digital.md).",
 }
 
 # Sections a file must contain (the others have defaults for every key).
@@ -249,6 +292,10 @@ def _check_value(section: str, key: Key, value: Any) -> Any:
         return value
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise ParameterError(f"{dotted} = {value!r}: expected {key.allowed()}")
+    try:
+        float(value)
+    except OverflowError:  # an integer beyond the float range (TOML allows any size)
+        raise ParameterError(f"{dotted}: integer too large; expected {key.allowed()}") from None
     if not math.isfinite(value):
         raise ParameterError(f"{dotted} = {value}: not a finite number; expected {key.allowed()}")
     if key.kind is int:
@@ -310,6 +357,7 @@ def validate(raw: Mapping[str, Any], *, source: str = "<dict>", base_dir: str = 
                 out[key.name] = key.default
         values[section] = out
     _cross_checks(values, source)
+    _digital_checks(values)
     return Params(values=values, source=source, base_dir=base_dir)
 
 
@@ -346,6 +394,29 @@ def _cross_checks(v: dict[str, dict[str, Any]], source: str) -> None:
     m = v["magnet"]
     if m["law"] == "table" and not m["table"]:
         raise ParameterError("magnet.table: missing CSV path (required when magnet.law = 'table')")
+
+
+def _digital_checks(v: dict[str, dict[str, Any]]) -> None:
+    """Cross-checks of the [coil] and [sensor] sections (digital loop)."""
+    co, se, m = v["coil"], v["sensor"], v["magnet"]
+    if co["outer_band"] <= co["band"]:
+        raise ParameterError(
+            f"coil.outer_band = {co['outer_band']:g} A must exceed coil.band = "
+            f"{co['band']:g} A (the outer band of a double-band hysteresis controller)")
+    if co["outer_band"] >= m["Imax"]:
+        raise ParameterError(
+            f"coil.outer_band = {co['outer_band']:g} A must be below magnet.Imax = "
+            f"{m['Imax']:g} A (current references are clipped to Imax - outer_band)")
+    if co["L_leak"] == 0 and (co["L_c"] == 0 or co["L_g0"] == 0):
+        raise ParameterError(
+            "coil.L_leak = 0: with L_c = 0 or L_g0 = 0 the inductance is zero or unbounded; "
+            "give a positive L_leak, or positive L_c and L_g0")
+    if se["seed"] < 0:
+        raise ParameterError(f"sensor.seed = {se['seed']}: expected an integer >= 0")
+    if se["filter_order"] > 0 and se["filter_cutoff"] >= 0.5 / se["sample_period"]:
+        raise ParameterError(
+            f"sensor.filter_cutoff = {se['filter_cutoff']:g} Hz must be below the Nyquist "
+            f"frequency 1/(2 sensor.sample_period) = {0.5 / se['sample_period']:g} Hz")
 
 
 # -- loading ---------------------------------------------------------------

@@ -4,8 +4,16 @@ from __future__ import annotations
 
 from ..control import OPEN_LOOP, KeyOnLaw
 from ..simulate import simulate
-from ._common import (PLOT_SUFFIXES, add_output_args, add_param_args, check_output_path,
-                      finite_float, params_from_args, positive_float, print_json)
+from ._common import (
+    PLOT_SUFFIXES,
+    add_output_args,
+    add_param_args,
+    check_output_path,
+    finite_float,
+    params_from_args,
+    positive_float,
+    print_json,
+)
 
 
 def register(sub) -> None:
