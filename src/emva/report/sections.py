@@ -1,0 +1,245 @@
+"""The sections of ``emva report``, each a function of the parameters only.
+
+Each ``compute_*`` returns a :class:`SectionOutput`; figures stay matplotlib
+figures until the report saves them. Settings have a quick and a full
+variant (the full grids match the paper's).
+"""
+
+from __future__ import annotations
+
+import html
+import math
+
+import numpy as np
+
+from ..params import SCHEMA, Params
+from ._base import Figure, Section, SectionOutput, Table
+
+# -- model and parameters (Table I) -------------------------------------------
+
+
+def compute_model(params: Params, settings: dict) -> SectionOutput:
+    rows = []
+    for section in ("plant", "friction", "impact", "magnet", "control", "target"):
+        for key in SCHEMA[section]:
+            value = params[f"{section}.{key.name}"]
+            if key.name == "table" and not value:
+                continue
+            rows.append([f"{section}.{key.name}", value, key.unit, key.doc])
+    prov = params["meta.provenance"] or "given by the user's parameter file"
+    text = [
+        f"Parameter set: <b>{html.escape(params['meta.name'] or params.source)}</b> "
+        f"({html.escape(params.source)}, digest <code>{params.digest()}</code>).",
+        f"Provenance: {html.escape(prov)}.",
+        "Model (eqs. 1-5): m dv/dt = -k (x - x0) - Ff(v) + u on x_min &le; x &le; x_max, "
+        "x0 = xM/2; Stribeck friction set-valued at rest (stick while the needed force is "
+        "within &plusmn;Fs); impacts v+ = -r v-; u = F(i_l, xM - x) - F(i_u, x) with "
+        "0 &le; i &le; Imax.",
+    ]
+    return SectionOutput(paragraphs=text, tables=[Table(
+        "table1_parameters", "Table I: the parameter set (SI units)",
+        ["key", "value", "unit", "meaning"], rows)])
+
+
+def compute_magnet(params: Params, settings: dict) -> SectionOutput:
+    from ..magnet import force_law_from_params
+    from ..plotting._style import MM, new_figure
+
+    law = force_law_from_params(params)
+    xM = params["plant.xM"]
+    g = np.linspace(xM - params["plant.x_max"], params["plant.x_max"], 300)
+    x = np.linspace(params["plant.x_min"], params["plant.x_max"], 300)
+    fig, ax = new_figure(1, 2, width=11, height=4)
+    for i in (4.0, 8.0, 12.0, 16.0, params["magnet.Imax"]):
+        ax[0].plot(g * MM, law.force(i, g), label=f"i = {i:g} A")
+    ax[0].set(xlabel="air gap g (mm)", ylabel="F (N)", yscale="log", title="force of one magnet")
+    for imax in settings["imax"]:
+        ax[1].plot(x * MM, law.force(imax, xM - x), label=f"upper bound, {imax:g} A")
+        ax[1].plot(x * MM, -law.force(imax, x), "--", label=f"lower bound, {imax:g} A")
+    ax[1].set(xlabel="x (mm)", ylabel="u (N)", ylim=(-100, 100),
+              title="current-limited bounds of u (eq. 2)")
+    for a in ax:
+        a.grid(alpha=0.3)
+        a.legend(fontsize=7)
+    return SectionOutput(
+        paragraphs=[f"Force law: <code>{params['magnet.law']}</code>. The bounds of the net "
+                    "force move with the position: the far coil is weak."],
+        figures=[Figure("magnet_force", "Magnet force against gap, and the bounds of u", fig)])
+
+
+# -- key-on at the chosen gain (Fig. 19) --------------------------------------
+
+
+def compute_keyon(params: Params, settings: dict) -> SectionOutput:
+    from ..keyon import PAPER_EXPERIMENT, keyon
+
+    r = keyon(params, params["control.K"])
+    fig = r.plot()
+    rows = [[k, v] for k, v in r.to_dict().items() if k != "spec_failures"]
+    numbers = {"keyon_K": r.K, "keyon_x_k": r.x_k, "keyon_v_k": r.v_k, "keyon_t_k": r.t_k,
+               "keyon_t_seat": r.t_seat, "keyon_spec_ok": r.spec_ok, "keyon_caught": r.caught}
+    exp = PAPER_EXPERIMENT
+    text = [f"Key-on with K = {r.K:g} N (control.K), Imax = {r.imax:g} A: "
+            f"{'meets' if r.spec_ok else 'fails'} the specification; "
+            f"t_k = {r.t_k * 1e3:.1f} ms, entry at x = {r.x_k * 1e3:.2f} mm, "
+            f"v = {r.v_k:.3f} m/s; caught: {r.caught}, whole opening "
+            f"{r.t_seat * 1e3:.1f} ms. The paper's bench at 22 N: x = {exp['x_k'] * 1e3:.2f} mm,"
+            f" v = {exp['v_k']:.2f} m/s, {exp['t_open'] * 1e3:.1f} ms."]
+    return SectionOutput(paragraphs=text, numbers=numbers,
+                         figures=[Figure("fig19_keyon", "Fig. 19: the key-on manoeuvre", fig)],
+                         tables=[Table("keyon", "Key-on result", ["quantity", "value"], rows)])
+
+
+# -- tuning (Table IV) -------------------------------------------------------
+
+
+def compute_tuning(params: Params, settings: dict) -> SectionOutput:
+    from ..tuning import tune
+
+    res = tune(params, settings["imax"], dk=settings["dk"], tol=settings["tol"],
+               workers=1)
+    rows = [[i.imax, i.k_min, i.k_max, i.limited_by] for i in res.intervals]
+    numbers: dict = {"tune_common_lo": res.common[0] if res.common else None,
+                     "tune_common_hi": res.common[1] if res.common else None}
+    for i in res.intervals:
+        numbers[f"tune_kmin_{i.imax:g}"] = i.k_min
+        numbers[f"tune_kmax_{i.imax:g}"] = i.k_max
+    common = ("none" if res.common is None
+              else f"[{res.common[0]:.2f}, {res.common[1]:.2f}] N")
+    return SectionOutput(
+        paragraphs=[f"Admissible gains per current limit: the key-on meets the specification "
+                    f"and the uncaught loop's steady impacts carry at most "
+                    f"{res.limit.energy_fraction:.0%} of the stored energy "
+                    f"({res.speed_limit:.2f} m/s). Common interval: {common}."],
+        figures=[Figure("tuning", "Key-on time and impact speed against the gain", res.plot())],
+        tables=[Table("table4_tuning", "Table IV: admissible gain intervals",
+                      ["Imax (A)", "K_min (N)", "K_max (N)", "upper end set by"], rows)],
+        numbers=numbers)
+
+
+# -- robustness (Fig. 14) ----------------------------------------------------
+
+
+def compute_robustness(params: Params, settings: dict) -> SectionOutput:
+    from ..robustness import Distribution, friction_corners, monte_carlo
+
+    K = params["control.K"]
+    out = SectionOutput()
+    for imax in settings["imax"]:
+        c = friction_corners(params, K, imax=imax)
+        out.figures.append(Figure(f"fig14_corners_{imax:g}A",
+                                  f"Fig. 14: friction ±20 % corners, Imax = {imax:g} A",
+                                  c.plot()))
+        rows = [[r["case"], r["Fc"], r["Fs"], r["vs"], r["b"], r["t_k"], r["spec_ok"]]
+                for r in c.rows()]
+        out.tables.append(Table(f"corners_{imax:g}A", f"Friction corners at Imax = {imax:g} A",
+                                ["case", "Fc", "Fs", "vs", "b", "t_k (s)", "spec"], rows))
+        out.numbers[f"corners_ok_{imax:g}A"] = c.all_ok
+        out.paragraphs.append(
+            f"Imax = {imax:g} A, K = {K:g} N: {sum(x.result.spec_ok for x in c.cases)} of "
+            f"{len(c.cases)} friction cases meet the specification; worst t_k "
+            f"{max(x.result.t_k for x in c.cases) * 1e3:.1f} ms.")
+    dists = [Distribution(k, "uniform", params[k] * 0.8, params[k] * 1.2)
+             for k in ("friction.Fc", "friction.Fs", "friction.vs", "friction.b")]
+    mc = monte_carlo(params, dists, np.arange(16.0, 26.01, 1.0), samples=settings["samples"],
+                     seed=0, workers=1)
+    lo, hi = mc.band
+    out.figures.append(Figure("montecarlo", "Monte Carlo: probability of meeting the spec",
+                              mc.plot()))
+    out.tables.append(Table("montecarlo", "Monte Carlo, friction uniform ±20 %",
+                            ["K (N)", "P", "95 % low", "95 % high"],
+                            [[k, p, a, b] for k, p, a, b in zip(mc.gains, mc.probability, lo,
+                                                                hi, strict=True)]))
+    out.numbers["mc_best_gain"] = mc.best_gain
+    return out
+
+
+# -- comparison with the paper ----------------------------------------------
+
+_PAPER_ROWS = [
+    # (label, paper text, number key, paper value, check, tolerance text)
+    ("static friction Fs (N)", "13.9", "Fs", 13.9, "abs:0.05", "± 0.05"),
+    ("fold of cycles (N)", "4.4 - 4.8", "fold", 4.6, "range:4.4:4.8", "in (4.4, 4.8)"),
+    ("subcritical Hopf (N)", "13.9", "hopf", 13.9, "abs:0.05", "± 0.05"),
+    ("grazing (N)", "19.45", "grazing", 19.45, "abs:0.25", "± 0.25"),
+    ("least K entering Omega_o (N)", "16.25", "target_entry", 16.25, "abs:0.25", "± 0.25"),
+    ("t_k <= 100 ms needs K >= (N)", "17.6", "tune_kmin_18", 17.6, "abs:0.4", "± 0.4"),
+    ("common gain range low end (N)", "<= 19", "tune_common_lo", 19.0, "max:19", "<= 19"),
+    ("common gain range high end (N)", ">= 22", "tune_common_hi", 22.0, "min:22", ">= 22"),
+    ("III/IV boundary falls as Imax rises", "yes", "iii_iv_moves", True, "true", "true"),
+    ("friction ±20 %: spec still met (18 A)", "yes", "corners_ok_18A", True, "true", "true"),
+    ("sensitivity, one parameter ±10 % (%)", "< 3", "sens_one_10", 3.0, "max:3", "< 3"),
+    ("sensitivity, all together (%)", "< 6", "sens_all", 6.0, "max:6", "< 6"),
+    ("bench K = 22: entry x (mm)", "6.17", "keyon_x_k_mm", 6.17, "compare", "comparison"),
+    ("bench K = 22: entry v (m/s)", "0.07", "keyon_v_k", 0.07, "compare", "comparison"),
+    ("bench K = 22: whole opening (ms)", "70.2", "keyon_t_seat_ms", 70.2, "compare",
+     "comparison"),
+]
+
+
+def _check(rule: str, value, paper) -> str:
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return "missing"
+    if rule == "compare":
+        return "comparison"
+    kind, *arg = rule.split(":")
+    if kind == "true":
+        ok = bool(value)
+    elif kind == "abs":
+        ok = abs(float(value) - float(paper)) <= float(arg[0])
+    elif kind == "range":
+        ok = float(arg[0]) < float(value) < float(arg[1])
+    elif kind == "max":
+        ok = float(value) <= float(arg[0])
+    else:
+        ok = float(value) >= float(arg[0])
+    return "pass" if ok else "FAIL"
+
+
+def comparison_table(numbers: dict, params: Params, is_preset: bool) -> Table:
+    numbers = dict(numbers)
+    numbers["Fs"] = params["friction.Fs"]
+    for key, scale in (("keyon_x_k", 1e3), ("keyon_t_seat", 1e3)):
+        if numbers.get(key) is not None:
+            numbers[f"{key}_{'mm' if key.endswith('x_k') else 'ms'}"] = numbers[key] * scale
+    rows = []
+    for label, paper_text, key, paper, rule, tol in _PAPER_ROWS:
+        value = numbers.get(key)
+        if isinstance(value, float):
+            shown = round(value, 4)
+            diff = (round(value - paper, 4)
+                    if isinstance(paper, float) and not isinstance(paper, bool) else "")
+        else:
+            shown, diff = value, ""
+        if is_preset:
+            rows.append([label, paper_text, shown, diff, tol, _check(rule, value, paper)])
+        else:
+            rows.append([label, shown])
+    columns = (["quantity", "paper", "emva", "difference", "tolerance", "verdict"]
+               if is_preset else ["quantity", "this valve"])
+    return Table("paper_comparison", "Every number the paper reports, against this model",
+                 columns, rows)
+
+
+def _quick_full(quick_value, full_value):
+    return lambda quick: quick_value if quick else full_value
+
+
+SECTIONS: list[Section] = [
+    Section("model", "The model and its parameters (Table I)",
+            ("meta", "plant", "friction", "impact", "magnet", "control", "target"),
+            compute_model, _quick_full({}, {})),
+    Section("magnet", "Magnet force law and current-limited bounds", ("plant", "magnet"),
+            compute_magnet, _quick_full({"imax": [12.0, 18.0]}, {"imax": [12.0, 18.0]})),
+    Section("tuning", "Tuning the gain (Table IV)",
+            ("plant", "friction", "impact", "magnet", "control", "target"), compute_tuning,
+            _quick_full({"imax": [12.0, 14.0, 16.0, 18.0], "dk": 1.0, "tol": 0.05},
+                        {"imax": [12.0, 14.0, 16.0, 18.0, 20.0], "dk": 0.5, "tol": 0.01})),
+    Section("robustness", "Robustness to friction (Fig. 14)",
+            ("plant", "friction", "impact", "magnet", "control", "target"), compute_robustness,
+            _quick_full({"imax": [18.0, 12.0], "samples": 100},
+                        {"imax": [18.0, 12.0], "samples": 1000})),
+    Section("keyon", "The key-on manoeuvre at the chosen gain (Fig. 19)",
+            ("plant", "friction", "impact", "magnet", "control", "target"), compute_keyon,
+            _quick_full({}, {})),
+]
