@@ -14,7 +14,8 @@ body { font-family: system-ui, sans-serif; max-width: 1200px; margin: 2em auto;
 h1 { border-bottom: 2px solid #444; padding-bottom: .2em; }
 h2 { margin-top: 2em; border-bottom: 1px solid #bbb; }
 table { border-collapse: collapse; margin: 1em 0; font-size: 0.9em; }
-th, td { border: 1px solid #ccc; padding: .25em .6em; text-align: right; }
+th, td { border: 1px solid #ccc; padding: .25em .6em; text-align: left; }
+td.num { text-align: right; font-variant-numeric: tabular-nums; }
 th { background: #f0f0f0; }
 td:first-child, th:first-child { text-align: left; }
 td.pass { background: #e3f6e3; } td.FAIL { background: #fbe0e0; }
@@ -50,7 +51,12 @@ def render_table(t: Table) -> str:
     for row in t.rows:
         cells = []
         for c, v in zip(t.columns, row, strict=False):
-            cls = f' class="{v}"' if c == "verdict" else ""
+            if c == "verdict":
+                cls = f' class="{v}"'
+            elif isinstance(v, int | float) and not isinstance(v, bool):
+                cls = ' class="num"'
+            else:
+                cls = ""
             cells.append(f"<td{cls}>{_cell(v)}</td>")
         body.append("<tr>" + "".join(cells) + "</tr>")
     return (f'<table id="table-{t.name}"><caption>{html.escape(t.caption)} '
