@@ -176,3 +176,11 @@ def test_cli_plot_writes_figure(tmp_path, capsys):
     assert out.stat().st_size > 10_000
     text = capsys.readouterr().out
     assert "70.2 ms" in text and "t_n" in text
+
+
+def test_tabulated_preset_matches_the_closed_form_law():
+    table = keyon(emva.load_params(preset="dibernardo2012_table"), 22.0)
+    exact = keyon(emva.load_params(), 22.0)
+    assert table.t_k == pytest.approx(exact.t_k, abs=1e-6)
+    assert table.x_k == pytest.approx(exact.x_k, abs=1e-8)
+    assert table.i_lower_max == pytest.approx(exact.i_lower_max, rel=1e-4)
