@@ -535,6 +535,7 @@ def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out,
             active[6] = True
         best_theta = 2.0
         best = -1
+        theta_turn = -1.0  # a turning point inside the step, if any
         for e in range(kinds.size):
             if not active[e]:
                 continue
@@ -553,6 +554,12 @@ def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out,
             hi = -1.0
             if side * gb <= 0.0 and not (kind == EV_TARGET and gb == 0.0):
                 hi = 1.0
+            elif kind == EV_IMPACT and theta_turn > 0.0:
+                # past the stop and back within the step: the turning point
+                # beyond the stop brackets the impact
+                xq, vq = _dense(x, v, h, qx, qv, theta_turn)
+                if _event_value(kind, P, C, T, bound, xq, vq, s, ur) <= 0.0:
+                    hi = theta_turn
             elif kind == EV_TARGET and abs(0.5 * (x + x_new) - T[T_XC]) < (
                     T[T_RX] + 0.5 * h * (abs(v) + abs(v_new))):
                 # grazing entries inside one step
@@ -562,8 +569,6 @@ def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out,
                         hi = 0.25 * q
                         break
             if hi < 0.0:
-                continue
-            if hi > best_theta:
                 continue
             glo = side * _event_value(kind, P, C, T, bound, x, v, s, ur)
             if glo <= 0.0:
@@ -608,6 +613,8 @@ def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out,
                     if keep == 1:
                         fa *= 0.5
                     keep = 1
+            if kind == EV_TURN:
+                theta_turn = b_th
             if b_th < best_theta:
                 best_theta = b_th
                 best = e
@@ -651,39 +658,49 @@ def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out,
         # ---- an event at theta: redo the step to it for full accuracy ------------
         h_ev = best_theta * h
         if h_ev > 0.0:
-            xs = x + h_ev * A21 * kx1
-            vs_ = v + h_ev * A21 * kv1
-            u2 = (u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
-              if generic else segment_u(P, bound, xs, ur, sat))
-            kx2 = vs_
-            kv2 = accel(P, xs, vs_, s, u2)
-            xs = x + h_ev * (A31 * kx1 + A32 * kx2)
-            vs_ = v + h_ev * (A31 * kv1 + A32 * kv2)
-            u3 = (u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
-              if generic else segment_u(P, bound, xs, ur, sat))
-            kx3 = vs_
-            kv3 = accel(P, xs, vs_, s, u3)
-            xs = x + h_ev * (A41 * kx1 + A42 * kx2 + A43 * kx3)
-            vs_ = v + h_ev * (A41 * kv1 + A42 * kv2 + A43 * kv3)
-            u4 = (u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
-              if generic else segment_u(P, bound, xs, ur, sat))
-            kx4 = vs_
-            kv4 = accel(P, xs, vs_, s, u4)
-            xs = x + h_ev * (A51 * kx1 + A52 * kx2 + A53 * kx3 + A54 * kx4)
-            vs_ = v + h_ev * (A51 * kv1 + A52 * kv2 + A53 * kv3 + A54 * kv4)
-            u5 = (u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
-              if generic else segment_u(P, bound, xs, ur, sat))
-            kx5 = vs_
-            kv5 = accel(P, xs, vs_, s, u5)
-            xs = x + h_ev * (A61 * kx1 + A62 * kx2 + A63 * kx3 + A64 * kx4 + A65 * kx5)
-            vs_ = v + h_ev * (A61 * kv1 + A62 * kv2 + A63 * kv3 + A64 * kv4 + A65 * kv5)
-            u6 = (u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
-              if generic else segment_u(P, bound, xs, ur, sat))
-            kx6 = vs_
-            kv6 = accel(P, xs, vs_, s, u6)
-            n_rhs += 5
-            x_ev = x + h_ev * (B1 * kx1 + B3 * kx3 + B4 * kx4 + B5 * kx5 + B6 * kx6)
-            v_ev = v + h_ev * (B1 * kv1 + B3 * kv3 + B4 * kv4 + B5 * kv5 + B6 * kv6)
+            # redo the step to the event; for an impact, Newton steps on the
+            # redone step land it on the stop (the dense output is one order
+            # less accurate, and snapping x alone would change the energy)
+            for _newton in range(3):
+                xs = x + h_ev * A21 * kx1
+                vs_ = v + h_ev * A21 * kv1
+                u2 = (u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
+                      if generic else segment_u(P, bound, xs, ur, sat))
+                kx2 = vs_
+                kv2 = accel(P, xs, vs_, s, u2)
+                xs = x + h_ev * (A31 * kx1 + A32 * kx2)
+                vs_ = v + h_ev * (A31 * kv1 + A32 * kv2)
+                u3 = (u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
+                      if generic else segment_u(P, bound, xs, ur, sat))
+                kx3 = vs_
+                kv3 = accel(P, xs, vs_, s, u3)
+                xs = x + h_ev * (A41 * kx1 + A42 * kx2 + A43 * kx3)
+                vs_ = v + h_ev * (A41 * kv1 + A42 * kv2 + A43 * kv3)
+                u4 = (u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
+                      if generic else segment_u(P, bound, xs, ur, sat))
+                kx4 = vs_
+                kv4 = accel(P, xs, vs_, s, u4)
+                xs = x + h_ev * (A51 * kx1 + A52 * kx2 + A53 * kx3 + A54 * kx4)
+                vs_ = v + h_ev * (A51 * kv1 + A52 * kv2 + A53 * kv3 + A54 * kv4)
+                u5 = (u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
+                      if generic else segment_u(P, bound, xs, ur, sat))
+                kx5 = vs_
+                kv5 = accel(P, xs, vs_, s, u5)
+                xs = x + h_ev * (A61 * kx1 + A62 * kx2 + A63 * kx3 + A64 * kx4 + A65 * kx5)
+                vs_ = v + h_ev * (A61 * kv1 + A62 * kv2 + A63 * kv3 + A64 * kv4 + A65 * kv5)
+                u6 = (u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
+                      if generic else segment_u(P, bound, xs, ur, sat))
+                kx6 = vs_
+                kv6 = accel(P, xs, vs_, s, u6)
+                n_rhs += 5
+                x_ev = x + h_ev * (B1 * kx1 + B3 * kx3 + B4 * kx4 + B5 * kx5 + B6 * kx6)
+                v_ev = v + h_ev * (B1 * kv1 + B3 * kv3 + B4 * kv4 + B5 * kv5 + B6 * kv6)
+                if kinds[best] != EV_IMPACT or v_ev == 0.0:
+                    break
+                dt_fix = -((x_ev - x_max) if s > 0 else (x_ev - x_min)) / v_ev
+                if abs(dt_fix) <= 1e-16 or not (0.0 < h_ev + dt_fix < 1.5 * h):
+                    break
+                h_ev += dt_fix
         else:
             x_ev = x
             v_ev = v

@@ -245,7 +245,7 @@ class Params:
             section, _, key = dotted.partition(".")
             if section not in SCHEMA or not key:
                 raise ParameterError(
-                    f"{dotted}: unknown parameter (sections: {', '.join(SCHEMA)})")
+                    f"{_shown(dotted)}: unknown parameter (sections: {', '.join(SCHEMA)})")
             raw.setdefault(section, {})[key] = value
         return validate(raw, source=self.source, base_dir=self.base_dir)
 
@@ -280,6 +280,12 @@ def _file_digest(path: Path) -> str:
         return hashlib.sha256(path.read_bytes()).hexdigest()[:16]
     except OSError:
         return "missing"
+
+
+def _shown(name: Any) -> str:
+    """A user-given name for a one-line message: as it is, or quoted if unprintable."""
+    text = str(name)
+    return text if text.isprintable() else repr(text)
 
 
 def _check_value(section: str, key: Key, value: Any) -> Any:
@@ -323,7 +329,7 @@ def validate(raw: Mapping[str, Any], *, source: str = "<dict>", base_dir: str = 
     for section in raw:
         if section not in SCHEMA:
             raise ParameterError(
-                f"[{section}]: unknown section in {source}; allowed: {', '.join(SCHEMA)}")
+                f"[{_shown(section)}]: unknown section in {source}; allowed: {', '.join(SCHEMA)}")
         if not isinstance(raw[section], Mapping):
             raise ParameterError(f"{section}: must be a [section] table of keys in {source}")
     for section in _REQUIRED_SECTIONS:
@@ -336,7 +342,7 @@ def validate(raw: Mapping[str, Any], *, source: str = "<dict>", base_dir: str = 
         for name in given:
             if name not in known:
                 raise ParameterError(
-                    f"{section}.{name}: unknown key in {source}; "
+                    f"{section}.{_shown(name)}: unknown key in {source}; "
                     f"allowed in [{section}]: {', '.join(sorted(known))}")
         out: dict[str, Any] = {}
         for key in keys:

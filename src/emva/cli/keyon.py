@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from ..digital import digital_keyon_many
 from ..keyon import PAPER_EXPERIMENT, keyon_many
 from ._common import (
     PLOT_SUFFIXES,
@@ -31,6 +32,9 @@ def register(sub) -> None:
                    help="current limit (A), default magnet.Imax")
     p.add_argument("--no-catch", action="store_true", help="stop at the target entry")
     p.add_argument("--workers", type=int, default=None, help="parallel processes")
+    p.add_argument("--digital", action="store_true", help="also run each gain through the "
+                   "digital bench ([sensor], [coil]: sampled loop, sensor, estimator, dead "
+                   "zone, hysteresis coils; docs/digital.md) and show both in one table")
     add_output_args(p)
     p.set_defaults(func=run)
 
@@ -44,30 +48,45 @@ def run(args) -> int:
     results = keyon_many(params, gains, target=args.target, law=args.law,
                          catch=not args.no_catch, workers=args.workers,
                          keep_trajectory=plot is not None)
+    chains = ["ideal"] * len(results)
+    if args.digital:
+        bench = digital_keyon_many(params, gains, target=args.target, law=args.law,
+                                   catch=not args.no_catch, keep_trajectory=plot is not None)
+        results = [r for pair in zip(results, bench, strict=True) for r in pair]
+        chains = ["ideal", "digital"] * len(bench)
     if plot is not None:
         results[-1].plot(plot)
     if args.json:
-        rows = [r.to_dict() for r in results]
-        print_json(rows if args.K and len(args.K) > 1 else rows[0])
+        rows = [r.to_dict() | ({"chain": c} if args.digital else {})
+                for r, c in zip(results, chains, strict=True)]
+        print_json(rows if len(rows) > 1 else rows[0])
         return 0
     print(f"natural rise time t_n = {results[0].t_n * 1e3:.3f} ms, "
           f"t_max = {results[0].t_max * 1e3:.1f} ms, Imax = {results[0].imax:g} A")
-    print(f"{'K (N)':>7} {'reached':>7} {'t_k (ms)':>9} {'x_k (mm)':>9} {'v_k (m/s)':>9} "
+    print(f"{'chain':>7} " * args.digital
+          + f"{'K (N)':>7} {'reached':>7} {'t_k (ms)':>9} {'x_k (mm)':>9} {'v_k (m/s)':>9} "
           f"{'i_u (A)':>8} {'i_l (A)':>8} {'spec':>5} {'caught':>6} {'t_seat (ms)':>11} "
           f"{'v_seat':>7}")
-    for r in results:
-        print(f"{r.K:7.3f} {str(r.reached):>7} {r.t_k * 1e3:9.2f} {r.x_k * 1e3:9.3f} "
+    for r, c in zip(results, chains, strict=True):
+        print(f"{c:>7} " * args.digital
+              + f"{r.K:7.3f} {str(r.reached):>7} {r.t_k * 1e3:9.2f} {r.x_k * 1e3:9.3f} "
               f"{r.v_k:9.3f} {r.i_upper_max:8.2f} {r.i_lower_max:8.2f} "
               f"{'ok' if r.spec_ok else 'FAIL':>5} {str(r.caught):>6} {r.t_seat * 1e3:11.2f} "
               f"{r.v_seat:7.3f}")
         for reason in r.spec_failures:
             print(f"        {reason}")
+    if args.digital:
+        d = bench[0]
+        print(f"digital bench: Ts = {d.sample_period * 1e6:g} us, dead zone eps = "
+              f"{d.eps:.4g} m/s, estimator lag {d.estimator_delay.phase_deg:.1f} deg "
+              f"({d.estimator_delay.delay * 1e3:.3f} ms) at {d.estimator_delay.frequency:.1f} Hz")
     exp = PAPER_EXPERIMENT
-    for r in results:
+    for r, c in zip(results, chains, strict=True):
         if r.K == exp["K"] and r.target == "open":
             print(f"paper's experiment at K = 22 N: entry x = {exp['x_k'] * 1e3:.2f} mm, "
                   f"v = {exp['v_k']:.2f} m/s, whole opening {exp['t_open'] * 1e3:.1f} ms; "
-                  f"model: x = {r.x_k * 1e3:.2f} mm, v = {r.v_k:.2f} m/s, "
+                  f"{'model' if c == 'ideal' else 'bench'}: x = {r.x_k * 1e3:.2f} mm, "
+                  f"v = {r.v_k:.2f} m/s, "
                   f"t_k = {r.t_k * 1e3:.1f} ms, opening {r.t_seat * 1e3:.1f} ms")
     if plot is not None:
         print(f"figure: {plot}")

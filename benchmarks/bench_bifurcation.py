@@ -1,0 +1,159 @@
+"""Benchmark: the full brute-force bifurcation diagram (issue 8).
+
+Forward and backward sweeps of the preset at ``Imax = 18`` A, ``K`` from 0 to
+30 N in steps of 0.05 N (2 x 601 = 1,202 runs), each run a 0.3 s transient
+plus the window for 40 Poincaré points (:class:`emva.bifurcation.SweepOptions`
+defaults), compiled simulator, chains on the local cores
+(:class:`emva.bifurcation.LocalRunner`). Reported: the wall time of the whole
+diagram (median of ``--repeats``), the same serially, and the compile/cache-load
+time of the first call (excluded from both).
+
+The ratio to the plain reference simulator (``reference_sim.py``, scipy
+``solve_ivp`` per smooth segment) is measured on a subset of the same runs:
+every ``--stride``-th gain of each chain, started from the state the compiled
+chain reached there (so both simulators do exactly the same runs); their last
+Poincaré point must agree to 1e-7 m.
+
+    python benchmarks/bench_bifurcation.py [--json] [--repeats N] [--stride N]
+
+Exit status 0 when the subset agrees, 1 otherwise. The goal (under 5 s on
+2 cores) is reported, not enforced: the machine may be shared and loaded.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from reference_sim import simulate_reference  # noqa: E402
+
+import emva  # noqa: E402
+from emva.bifurcation import LocalRunner, SerialRunner, SweepOptions, sweep  # noqa: E402
+from emva.bifurcation._model import gain_law  # noqa: E402
+from emva.bifurcation.equilibria import equilibrium_set  # noqa: E402
+
+GOAL_SECONDS = 5.0
+X_TOL = 1e-7
+
+
+def _timed(fn) -> tuple[float, Any]:
+    t0 = time.perf_counter()
+    out = fn()
+    return time.perf_counter() - t0, out
+
+
+def _chain_inputs(params, opts: SweepOptions, direction: str) -> list[tuple[float, float, float]]:
+    """``(K, x_init, v_init)`` of every run of one chain, as :func:`run_chain` does it."""
+    plant = emva.Plant.from_params(params)
+    t_end = opts.transient + opts.window(params)
+    x, v = (params.x0, 0.0) if direction == "forward" else opts.backward_start
+    runs = []
+    for K in opts.gains(direction):
+        K = float(K)
+        if v == 0.0:
+            eq = equilibrium_set(params, K, plant=plant)
+            if not eq.stable and x == eq.unstable:
+                x += opts.perturbation
+        runs.append((K, x, v))
+        traj = emva.simulate(params, gain_law(K), x_init=x, v_init=v, t_end=t_end, plant=plant,
+                             options=emva.SimulationOptions(max_events=20_000))
+        x, v = traj.final["x"], traj.final["v"]
+    return runs
+
+
+def _last_point(events, kinds=("turn", "impact", "stick")) -> float:
+    chosen = [e for e in events if e[0] in kinds]
+    return chosen[-1][1] if chosen else float("nan")
+
+
+def run(repeats: int = 3, stride: int = 50, workers: int = 2) -> dict[str, Any]:
+    params = emva.load_params()
+    opts = SweepOptions()  # 0..30 N, dk 0.05, 0.3 s transient, 40 samples
+    t_compile, _ = _timed(lambda: emva.simulate(params, gain_law(10.0), x_init=1e-3,
+                                                t_end=0.01))
+    walls = []
+    for _ in range(repeats):
+        with LocalRunner(workers) as runner:
+            wall, result = _timed(lambda runner=runner: sweep(params, options=opts,
+                                                              runner=runner))
+        walls.append(wall)
+    serial, _ = _timed(lambda: sweep(params, options=opts, runner=SerialRunner()))
+    runs = result.runs
+    t_end = opts.transient + opts.window(params)
+
+    # the same runs by both simulators on a subset
+    subset = []
+    for direction in ("forward", "backward"):
+        subset += _chain_inputs(params, opts, direction)[::stride]
+    t_fast, t_ref, worst = 0.0, 0.0, 0.0
+    plant = emva.Plant.from_params(params)
+    for K, x, v in subset:
+        law = gain_law(K)
+        dt, fast = _timed(lambda law=law, x=x, v=v: emva.simulate(
+            params, law, x_init=x, v_init=v, t_end=t_end, plant=plant,
+            options=emva.SimulationOptions(max_events=20_000)))
+        t_fast += dt
+        dt, ref = _timed(lambda law=law, x=x, v=v: simulate_reference(
+            params, law, x_init=x, v_init=v, t_end=t_end))
+        t_ref += dt
+        a = _last_point(list(zip(fast.events.kind, fast.events.x, strict=True)))
+        b = _last_point([(e.kind, e.x) for e in ref.events])
+        if a == a or b == b:
+            worst = max(worst, float(abs(a - b)))
+    return {
+        "runs": runs,
+        "points": len(result.table),
+        "cores": os.cpu_count(),
+        "workers": workers,
+        "wall_seconds_median": statistics.median(walls),
+        "wall_seconds_all": walls,
+        "serial_seconds": serial,
+        "compile_or_cache_load_seconds": t_compile,
+        "per_run_ms_serial": 1e3 * serial / runs,
+        "goal_seconds": GOAL_SECONDS,
+        "goal_met": statistics.median(walls) < GOAL_SECONDS,
+        "reference_subset_runs": len(subset),
+        "reference_seconds": t_ref,
+        "compiled_seconds_on_subset": t_fast,
+        "speed_ratio_vs_reference": t_ref / t_fast,
+        "reference_full_diagram_estimate_seconds": t_ref / len(subset) * runs,
+        "last_point_max_difference_m": worst,
+        "agree": bool(worst < X_TOL),
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--json", action="store_true")
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--stride", type=int, default=50)
+    ap.add_argument("--workers", type=int, default=2)
+    args = ap.parse_args(argv)
+    out = run(args.repeats, args.stride, args.workers)
+    if args.json:
+        print(json.dumps(out, indent=2))
+    else:
+        print(f"full diagram: {out['runs']} runs, {out['points']} Poincaré points")
+        print(f"  wall on {out['workers']} workers: {out['wall_seconds_median']:.2f} s median "
+              f"(goal < {GOAL_SECONDS:g} s: {'met' if out['goal_met'] else 'NOT met'})")
+        print(f"  serial: {out['serial_seconds']:.2f} s ({out['per_run_ms_serial']:.2f} ms/run); "
+              f"first call (compile/cache) {out['compile_or_cache_load_seconds']:.2f} s")
+        print(f"  reference simulator on {out['reference_subset_runs']} of the runs: "
+              f"{out['reference_seconds']:.1f} s vs {out['compiled_seconds_on_subset']:.3f} s "
+              f"compiled: {out['speed_ratio_vs_reference']:.0f}x; full diagram by the "
+              f"reference ~{out['reference_full_diagram_estimate_seconds'] / 60:.0f} min")
+        print(f"  last Poincaré point, max difference: "
+              f"{out['last_point_max_difference_m']:.2e} m")
+    return 0 if out["agree"] else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,49 @@
+"""Closed-loop bifurcation analysis against the gain (paper §V-A, Fig. 7, Table III).
+
+* brute force: :func:`sweep` / :func:`run_chain` (forward and backward, state
+  continuation, Poincaré points in a tidy :class:`PoincareTable`);
+* equilibria: :func:`equilibrium_set` (closed form) and
+  :func:`check_equilibrium_set` (the simulator's verdict);
+* cycles: :class:`ReturnMap` on ``{v = 0, x > x0}``, :func:`find_cycle`,
+  :func:`continue_cycles` (pseudo-arclength through folds);
+* the describing-function estimate: :func:`describing_function_estimate`;
+* landmarks with brackets: :func:`analyse_orbits` (fold, sliding, Hopf,
+  grazing, target entry, regions I-IV, separatrix);
+* all of it per current limit: :func:`bifurcation_analysis`;
+* phase portraits: :func:`phase_portraits`.
+
+Tasks run through a runner (:func:`make_runner`): local processes by default,
+dask.distributed with a scheduler address.
+"""
+
+from .continuation import BranchEnd, ContinuationOptions, CycleBranch, continue_cycles
+from .cycles import Cycle, CycleNotFound, find_cycle
+from .describing import (
+                         DescribingFunctionCycle,
+                         DescribingFunctionEstimate,
+                         KeyOnFrictionNonlinearity,
+                         describing_function_estimate,
+                         plant_transfer_function,
+)
+from .equilibria import EquilibriumCheck, EquilibriumSet, check_equilibrium_set, equilibrium_set
+from .landmarks import Landmark, Region
+from .orbits import OrbitAnalysis, OrbitOptions, analyse_orbits
+from .parallel import DaskRunner, LocalRunner, SerialRunner, make_runner
+from .portrait import PhasePortrait, PortraitOrbit, phase_portraits
+from .returnmap import Crossing, ReturnMap, ReturnPoint
+from .separatrix import Separatrix, edge_orbit
+from .study import BifurcationDiagram, BifurcationStudy, bifurcation_analysis
+from .sweep import ChainResult, SweepOptions, SweepResult, run_chain, sweep
+from .table import PoincareTable
+
+__all__ = [
+    "BifurcationDiagram", "BifurcationStudy", "BranchEnd", "ChainResult", "ContinuationOptions",
+    "Crossing", "Cycle", "CycleBranch", "CycleNotFound", "DaskRunner",
+    "DescribingFunctionCycle", "DescribingFunctionEstimate", "EquilibriumCheck",
+    "EquilibriumSet", "KeyOnFrictionNonlinearity", "Landmark", "LocalRunner", "OrbitAnalysis",
+    "OrbitOptions", "PhasePortrait", "PoincareTable", "PortraitOrbit", "Region", "ReturnMap",
+    "ReturnPoint", "Separatrix", "SerialRunner", "SweepOptions", "SweepResult",
+    "analyse_orbits", "bifurcation_analysis", "check_equilibrium_set", "continue_cycles",
+    "describing_function_estimate", "edge_orbit", "equilibrium_set", "find_cycle",
+    "make_runner", "phase_portraits", "plant_transfer_function", "run_chain", "sweep",
+]

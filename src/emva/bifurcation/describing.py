@@ -1,0 +1,176 @@
+"""The describing-function estimate of the cycles (the paper's method, [46]).
+
+While the coil bounds do not bite, ``u = K sgn(v)`` makes the non-spring,
+non-viscous force a function of the velocity only, so the loop is the linear
+plant ``G(s) = s / (m s^2 + b s + k)`` (force to velocity) closed through the
+static nonlinearity ``f(v) = (K - Fc - (Fs - Fc) exp(-|v/vs|^delta)) sgn(v)``
+(model.md §5). One-harmonic balance ``G(jw) N(V) = 1`` for a velocity
+amplitude ``V`` gives the cycles: python-control's
+:func:`control.describing_function_response` finds the intersections of the
+Nyquist curve with ``-1/N`` (its negative-feedback convention takes ``-f``).
+The position amplitude is ``V / w``; a cycle is stable when ``N`` decreases
+with ``V``. The estimate ignores the saturation and the stops and cannot see
+the equilibrium set: compare it with the exact branch of :mod:`.continuation`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+
+import control as ct
+import numpy as np
+from scipy.integrate import quad
+from scipy.optimize import brentq, minimize_scalar
+
+from ..params import Params
+
+__all__ = ["DescribingFunctionCycle", "DescribingFunctionEstimate", "KeyOnFrictionNonlinearity",
+           "describing_function_estimate", "plant_transfer_function"]
+
+
+class KeyOnFrictionNonlinearity(ct.DescribingFunctionNonlinearity):
+    """``-f(v)`` of the module docstring, with its describing function in closed
+    form up to one quadrature (negative-feedback convention of python-control)."""
+
+    def __init__(self, K: float, Fc: float, Fs: float, vs: float, delta: float = 1.0):
+        super().__init__()
+        self.K, self.Fc, self.Fs, self.vs, self.delta = K, Fc, Fs, vs, delta
+
+    @classmethod
+    def from_params(cls, params: Params, K: float) -> KeyOnFrictionNonlinearity:
+        f = params.friction
+        return cls(float(K), f["Fc"], f["Fs"], f["vs"], f["delta"])
+
+    def __call__(self, v):
+        v = float(np.asarray(v).reshape(-1)[0])
+        if v == 0.0:
+            return 0.0
+        mag = self.K - self.Fc - (self.Fs - self.Fc) * math.exp(-abs(v / self.vs) ** self.delta)
+        return -math.copysign(mag, v)
+
+    def _isstatic(self) -> bool:
+        return True
+
+    def gain(self, V: float) -> float:
+        """``N_f(V)`` of ``f`` (positive when the control beats the friction)."""
+        if V <= 0.0:
+            return math.inf if self.K > self.Fs else -math.inf
+        stribeck = _stribeck_integral(V / self.vs, self.delta)
+        return (4.0 * (self.K - self.Fc) - 2.0 * (self.Fs - self.Fc) * stribeck) / (math.pi * V)
+
+    def describing_function(self, A):
+        return complex(-self.gain(float(A)))
+
+
+@lru_cache(maxsize=65536)
+def _stribeck_integral(a: float, delta: float) -> float:
+    """``int_0^pi exp(-(a sin t)^delta) sin t dt`` (cached: it does not depend on K)."""
+    value, _ = quad(lambda th: math.exp(-(a * math.sin(th)) ** delta) * math.sin(th),
+                    0.0, 0.5 * math.pi, limit=200)
+    return 2.0 * value
+
+
+def plant_transfer_function(params: Params) -> ct.TransferFunction:
+    """``G(s) = s / (m s^2 + b s + k)``: force to velocity."""
+    return ct.tf([1.0, 0.0], [params["plant.m"], params["friction.b"], params["plant.k"]])
+
+
+@dataclass(frozen=True)
+class DescribingFunctionCycle:
+    """One harmonic-balance cycle: position amplitude ``X`` (m) about ``x0``."""
+
+    K: float
+    X: float
+    V: float
+    omega: float
+    stable: bool
+
+    def to_dict(self) -> dict:
+        return {"K": self.K, "X": self.X, "V": self.V, "omega": self.omega,
+                "stability": "stable" if self.stable else "unstable"}
+
+
+@dataclass(frozen=True)
+class DescribingFunctionEstimate:
+    """Cycles predicted by the describing function at each gain, and its fold."""
+
+    x0: float
+    cycles: tuple[DescribingFunctionCycle, ...]
+    fold_K: float
+    fold_X: float
+    hopf_K: float
+    curve_K: np.ndarray
+    curve_X: np.ndarray
+    curve_stable: np.ndarray
+
+    def branch(self, stable: bool) -> tuple[np.ndarray, np.ndarray]:
+        sel = [c for c in self.cycles if c.stable == stable]
+        return np.array([c.K for c in sel]), np.array([c.X for c in sel])
+
+    def to_dict(self) -> dict:
+        return {"fold_K": self.fold_K, "fold_X": self.fold_X, "hopf_K": self.hopf_K,
+                "cycles": [c.to_dict() for c in self.cycles]}
+
+    def fold_landmark(self) -> dict:
+        return {"K": self.fold_K, "X": self.fold_X,
+                "method": "describing function: least K balancing N(V) = b over V "
+                          "(bounded Brent minimisation)"}
+
+
+def _balance_gain(params: Params, V: float) -> float:
+    """The gain whose describing function balances the damping at amplitude ``V``
+    (``N_f`` is affine in ``K``, and ``G(j w0) = 1/b`` at the resonance)."""
+    nl = KeyOnFrictionNonlinearity.from_params(params, 0.0)
+    n0 = nl.gain(V)  # gain at K = 0
+    return (params["friction.b"] - n0) * math.pi * V / 4.0
+
+
+def describing_function_estimate(params: Params, gains, *, amplitudes: int = 240
+                                 ) -> DescribingFunctionEstimate:
+    """Harmonic-balance cycles at each gain.
+
+    python-control finds where the Nyquist curve of ``G`` meets ``-1/N(V)``
+    (:func:`control.describing_function_response`, amplitudes on a geometric
+    grid, frequencies around the resonance), and the sign changes of
+    ``N_f(V) - b`` on the same grid add the crossings that its straight-segment
+    locus misses where ``-1/N`` passes through infinity (next to the Hopf
+    point). Each crossing is refined by Brent's method on ``N_f(V) = 1/G(j w0)
+    = b`` in its amplitude interval (``G(jw)`` is real only at ``w0``).
+    """
+    H = plant_transfer_function(params)
+    w0 = math.sqrt(params["plant.k"] / params["plant.m"])
+    b = 1.0 / float(np.real(H(1j * w0)))
+    span = params["plant.x_max"] - params["plant.x_min"]
+    V = np.geomspace(1e-9 * w0 * span, 1.5 * w0 * span, amplitudes)
+    omega = w0 * np.linspace(0.9, 1.1, 41)
+    cycles: list[DescribingFunctionCycle] = []
+    for K in gains:
+        nl = KeyOnFrictionNonlinearity.from_params(params, float(K))
+        resp = ct.describing_function_response(H, nl, V, omega=omega, refine=False,
+                                               warn_nyquist=False)
+        gap = np.array([nl.gain(v) for v in V]) - b
+        brackets = {int(np.clip(np.searchsorted(V, a) - 1, 0, V.size - 2))
+                    for a, _w in (resp.intersections or [])}
+        # -1/N passes through infinity where N changes sign: the straight segments
+        # of python-control's locus miss a crossing next to it; the sign changes of
+        # N(V) - b on the same amplitude grid do not
+        brackets |= {i for i in range(V.size - 1) if gap[i] * gap[i + 1] <= 0}
+        for i in sorted(brackets):
+            if gap[i] * gap[i + 1] > 0:
+                continue
+            a = float(brentq(lambda v, nl=nl: nl.gain(v) - b, V[i], V[i + 1], xtol=1e-16,
+                             rtol=1e-13))
+            slope = nl.gain(a * 1.0001) - nl.gain(a * 0.9999)
+            cycles.append(DescribingFunctionCycle(float(K), a / w0, a, w0, bool(slope < 0.0)))
+    # the fold of the estimate: least balancing gain over the amplitude
+    res = minimize_scalar(lambda lv: _balance_gain(params, math.exp(lv)),
+                          bounds=(math.log(V[0]), math.log(V[-1])), method="bounded",
+                          options={"xatol": 1e-10})
+    v_fold = math.exp(res.x)
+    # the whole estimate as a curve: N is affine in K, so K(V) is explicit
+    vc = np.geomspace(V[0], V[-1], 400)
+    kc = np.array([_balance_gain(params, v) for v in vc])
+    return DescribingFunctionEstimate(params.x0, tuple(cycles), float(res.fun), v_fold / w0,
+                                      params["friction.Fs"], kc, vc / w0, vc >= v_fold)

@@ -1,0 +1,161 @@
+"""The first-lift manoeuvre (Fig. 19) through the digital chain.
+
+:func:`digital_keyon` returns the fields of the ideal key-on result
+(those of :class:`emva.keyon.KeyOnResult`, same names and meaning) so one
+table can hold both, plus what only the bench
+has: the sample at which the controller detected the target, the dead zone
+used and the estimator's phase delay at the natural frequency.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+from typing import Literal
+
+from ..control import Catch, KeyOnLaw
+from ..errors import ParameterError
+from ..keyon import natural_rise_time
+from ..params import Params
+from ..target import TargetRegion
+from .chain import DigitalChain
+from .loop import DigitalOptions, DigitalTrajectory, simulate_digital
+from .sensor import EstimatorDelay
+
+__all__ = ["DigitalKeyOnResult", "digital_keyon", "digital_keyon_many"]
+
+
+@dataclass(frozen=True)
+class DigitalKeyOnResult:
+    """One digital key-on manoeuvre (SI units); the fields of
+    :class:`emva.keyon.KeyOnResult` first, then the digital ones.
+
+    ``t_k, x_k, v_k``: first entry of the true state into the target region;
+    ``i_*_max``: the largest actual coil currents before the catch;
+    ``spec_ok``: eq. (8), ``t_n <= t_k <= t_max`` with both currents in
+    ``[0, Imax]``; ``caught``: the catching coil then held the armature on the
+    stop; ``t_seat``: when it came to rest there; ``v_seat``: its first
+    landing speed. ``t_detect, x_detect, v_detect``: the sample where the
+    controller's estimate was inside the target (the catch starts there).
+    """
+
+    K: float
+    imax: float
+    law: str
+    target: str
+    reached: bool
+    t_k: float
+    x_k: float
+    v_k: float
+    t_n: float
+    t_max: float
+    spec_ok: bool
+    spec_failures: tuple[str, ...]
+    i_upper_max: float
+    i_lower_max: float
+    current_saturated: bool
+    caught: bool
+    t_seat: float
+    v_seat: float
+    t_detect: float
+    x_detect: float
+    v_detect: float
+    eps: float
+    estimator_delay: EstimatorDelay
+    sample_period: float
+    trajectory: DigitalTrajectory | None = field(default=None, repr=False, compare=False)
+
+    def to_dict(self) -> dict:
+        keys = ("K", "imax", "law", "target", "reached", "t_k", "x_k", "v_k", "spec_ok",
+                "i_upper_max", "i_lower_max", "current_saturated", "caught", "t_seat",
+                "v_seat", "t_n", "t_max")
+        out: dict = {k: getattr(self, k) for k in keys}
+        out["spec_failures"] = list(self.spec_failures)
+        d = self.estimator_delay
+        out["digital"] = {
+            "t_detect": self.t_detect, "x_detect": self.x_detect, "v_detect": self.v_detect,
+            "eps": self.eps, "sample_period": self.sample_period,
+            "estimator_delay": {"frequency": d.frequency, "phase_deg": d.phase_deg,
+                                "delay": d.delay, "gain": d.gain},
+        }
+        return out
+
+    def plot(self, path=None):
+        from ..plotting.keyon import plot_keyon
+
+        return plot_keyon(self, path)
+
+
+def digital_keyon(
+    params: Params,
+    K: float | None = None,
+    *,
+    target: Literal["open", "closed"] | None = None,
+    law: Literal["paper", "energy"] | None = None,
+    catch: bool = True,
+    chain: DigitalChain | None = None,
+    t_end: float | None = None,
+    samples: int = 20001,
+    options: DigitalOptions | None = None,
+    keep_trajectory: bool = True,
+) -> DigitalKeyOnResult:
+    """:func:`emva.keyon.keyon` through the digital chain (Fig. 19 on the bench).
+
+    The valve starts at rest at ``x0`` and the ``[control]`` kick-off
+    releases it; ``K`` defaults to ``control.K``, ``target`` to
+    ``target.stop``, ``law`` to ``control.law``, ``chain`` to the set's
+    ``[sensor]`` and ``[coil]``; ``t_end`` to ``2 t_max + 50 ms`` (the run
+    ends earlier once the valve is held).
+    """
+    target = target or params["target.stop"]
+    law = law or params["control.law"]
+    if target not in ("open", "closed"):
+        raise ParameterError(f"target.stop = {target!r}: expected 'open' or 'closed'")
+    if law not in ("paper", "energy"):
+        raise ParameterError(f"control.law = {law!r}: expected 'paper' or 'energy'")
+    control = KeyOnLaw.from_params(params)
+    control = replace(control, K=control.K if K is None else float(K), law=law)
+    chain = chain or DigitalChain.from_params(params)
+    t_max = params["target.t_max"]
+    t_end = 2.0 * t_max + 0.05 if t_end is None else t_end
+    region = TargetRegion.from_params(params, target)
+    catch_obj = Catch(params["control.catch_current"], target) if catch else None
+    traj = simulate_digital(params, control, chain=chain, t_end=t_end, t_eval=samples,
+                            target=region, stop_at_target=not catch, catch=catch_obj,
+                            options=options)
+    t_n = natural_rise_time(params)
+    imax = params["magnet.Imax"]
+    nan = math.nan
+    e, det, seat = traj.entry, traj.detection, traj.seat
+    iu, il = traj.keyon_current_max
+    reached = e is not None
+    saturated = max(iu, il) > imax * (1 + 1e-9)
+    failures = []
+    if not reached:
+        failures.append("target not reached")
+    else:
+        if e.t < t_n:
+            failures.append(f"t_k = {e.t:.4g} s below the natural rise time {t_n:.4g} s")
+        if e.t > t_max:
+            failures.append(f"t_k = {e.t:.4g} s above t_max = {t_max:.4g} s")
+    if saturated:
+        failures.append(f"coil current above Imax = {imax:g} A")
+    return DigitalKeyOnResult(
+        K=control.K, imax=imax, law=law, target=target, reached=reached,
+        t_k=e.t if e else nan, x_k=e.x if e else nan, v_k=e.v if e else nan,
+        t_n=t_n, t_max=t_max, spec_ok=not failures, spec_failures=tuple(failures),
+        i_upper_max=iu, i_lower_max=il, current_saturated=saturated,
+        caught=traj.t_held is not None,
+        t_seat=traj.t_held if traj.t_held is not None else nan,
+        v_seat=abs(seat.v) if seat else nan,
+        t_detect=det.t if det else nan, x_detect=det.x if det else nan,
+        v_detect=det.v if det else nan, eps=traj.eps,
+        estimator_delay=chain.estimator_delay(params), sample_period=chain.sample_period,
+        trajectory=traj if keep_trajectory else None,
+    )
+
+
+def digital_keyon_many(params: Params, gains: Sequence[float], **kw) -> list[DigitalKeyOnResult]:
+    """:func:`digital_keyon` for each gain (one compiled loop runs in a few ms)."""
+    return [digital_keyon(params, float(k), **kw) for k in gains]

@@ -1,0 +1,400 @@
+"""The sampled control loop in the event-driven simulator: the public entry point.
+
+:func:`simulate_digital` packs the plant, the chain of Fig. 20 and the key-on
+law into arrays, runs the compiled kernel (:mod:`emva.digital._kernel`, whose
+docstring is the contract) and returns a :class:`DigitalTrajectory`, whose
+fields match the ideal :class:`~emva.simulate.Trajectory` plus the coil
+currents and the controller's own samples. :class:`DigitalLoop` keeps the
+whole state between calls, so a sweep can change the gain and go on.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .. import _kernel as K
+from ..control import Catch, KeyOnLaw
+from ..errors import ParameterError
+from ..magnet import force_law_from_params
+from ..params import Params
+from ..simulate import EventLog, Plant
+from ..target import TargetRegion
+from . import _kernel as DK
+from .actuator import ForceTable
+from .chain import DigitalChain
+
+__all__ = ["DigitalEventLog", "DigitalLoop", "DigitalOptions", "DigitalTrajectory",
+           "simulate_digital", "EVENT_NAMES"]
+
+#: event kinds: those of the ideal simulator, then the digital ones
+EVENT_NAMES = K.EVENT_NAMES + ("catch_start",)
+
+
+@dataclass(frozen=True)
+class DigitalOptions:
+    """Integrator and safety settings (SI units); as :class:`~emva.SimulationOptions`
+    plus ``atol_i`` (A) for the coil currents."""
+
+    rtol: float = 1e-9
+    atol_x: float = 1e-12
+    atol_v: float = 1e-9
+    atol_i: float = 1e-8
+    h_max: float = 2e-4
+    h0: float = 1e-6
+    max_steps: int = 5_000_000
+    max_events: int = 200_000
+    event_tol: float = 1e-12
+    zeno_v: float = 1e-6
+    stop_when_held: bool = True
+
+    def pack(self) -> np.ndarray:
+        o = np.zeros(DK.O_SIZE)
+        o[DK.O_RTOL] = self.rtol
+        o[DK.O_ATOL_X] = self.atol_x
+        o[DK.O_ATOL_V] = self.atol_v
+        o[DK.O_ATOL_I] = self.atol_i
+        o[DK.O_HMAX] = self.h_max
+        o[DK.O_H0] = self.h0
+        o[DK.O_MAX_STEPS] = self.max_steps
+        o[DK.O_EVENT_TOL] = self.event_tol
+        o[DK.O_ZENO_V] = self.zeno_v
+        o[DK.O_STOP_WHEN_HELD] = 1.0 if self.stop_when_held else 0.0
+        return o
+
+
+class DigitalEventLog(EventLog):
+    """:class:`~emva.simulate.EventLog` with the digital kinds (``catch_start``)."""
+
+    @property
+    def kind(self) -> list[str]:
+        return [EVENT_NAMES[c] for c in self.code]
+
+    def of_kind(self, *kinds: str) -> DigitalEventLog:
+        codes = [EVENT_NAMES.index(k) for k in kinds]
+        m = np.isin(self.code, codes)
+        return DigitalEventLog(self.t[m], self.code[m], self.x[m], self.v[m])
+
+    def records(self) -> list[dict]:
+        return [{"t": float(t), "kind": EVENT_NAMES[c], "x": float(x), "v": float(v)}
+                for t, c, x, v in zip(self.t, self.code, self.x, self.v, strict=True)]
+
+
+@dataclass(frozen=True)
+class StateSample:
+    t: float
+    x: float
+    v: float
+
+
+@dataclass(frozen=True)
+class ControllerRecord:
+    """What the control task saw and did at each sample instant."""
+
+    t: np.ndarray
+    x_hat: np.ndarray  # measured position (m)
+    v_hat: np.ndarray  # estimated velocity (m/s)
+    u_request: np.ndarray  # force requested before saturation (N); 0 during the catch
+    iref_upper: np.ndarray  # current references held until the next sample (A)
+    iref_lower: np.ndarray
+
+
+@dataclass(frozen=True)
+class DigitalTrajectory:
+    """Result of :func:`simulate_digital`, comparable to the ideal Trajectory.
+
+    ``t, x, v, u`` are the requested samples of the true state (``u`` the net
+    magnetic force of the actual currents), ``i_upper, i_lower`` the coil
+    currents there; ``events``, ``status``, ``final``, ``stats`` and
+    ``entry`` (first entry of the true state into the target) as in the
+    ideal result. ``detection`` is the sample at which the controller saw
+    its estimate inside the target and started the catch; ``controller`` the
+    per-sample record; ``eps`` the dead zone used.
+    """
+
+    params: Params
+    control: KeyOnLaw
+    chain: DigitalChain
+    t: np.ndarray
+    x: np.ndarray
+    v: np.ndarray
+    u: np.ndarray
+    i_upper: np.ndarray
+    i_lower: np.ndarray
+    events: DigitalEventLog
+    status: str
+    final: dict
+    stats: dict
+    controller: ControllerRecord
+    eps: float
+    entry: StateSample | None = None
+    detection: StateSample | None = None
+    seat: StateSample | None = None  # first contact with the catching stop
+    t_held: float | None = None
+    keyon_current_max: tuple[float, float] = (0.0, 0.0)  # (upper, lower) before the catch
+    target: TargetRegion | None = None
+    catch: Catch | None = None
+    _plant: Plant | None = field(default=None, repr=False, compare=False)
+
+    @property
+    def ok(self) -> bool:
+        return self.status in ("completed", "rest", "held", "target")
+
+    @property
+    def currents(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.i_upper, self.i_lower
+
+    def force_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        plant = self._plant or Plant.from_params(self.params)
+        return plant.force_bounds(self.x)
+
+    def to_dict(self, events: bool = True) -> dict:
+        out: dict = {"status": self.status, "final": self.final, "stats": self.stats,
+                     "eps": self.eps}
+        for name in ("entry", "detection", "seat"):
+            s = getattr(self, name)
+            if s is not None:
+                out[name] = {"t": s.t, "x": s.x, "v": s.v}
+        if events:
+            out["events"] = self.events.records()
+        return out
+
+
+def _nan_to_none(t: float, x: float, v: float) -> StateSample | None:
+    return None if math.isnan(t) else StateSample(float(t), float(x), float(v))
+
+
+class DigitalLoop:
+    """A digital closed loop whose state survives between :meth:`run` calls.
+
+    Build it once (it compiles the plant, the chain and the force table),
+    then :meth:`run` advances it to a later time; :meth:`set_gain` changes
+    ``K`` for what follows (the sweeps do this).
+    """
+
+    def __init__(self, params: Params, control: KeyOnLaw | None = None, *,
+                 chain: DigitalChain | None = None, x_init: float | None = None,
+                 v_init: float = 0.0, t_start: float = 0.0,
+                 target: TargetRegion | None = None, stop_at_target: bool = False,
+                 catch: Catch | None = None, options: DigitalOptions | None = None,
+                 plant: Plant | None = None, stream: int = 0):
+        self.params = params
+        self.control = control if control is not None else KeyOnLaw.from_params(params)
+        self.chain = chain or DigitalChain.from_params(params)
+        self.options = options or DigitalOptions()
+        self.plant = plant or Plant.from_params(params)
+        self.force = ForceTable.from_law(force_law_from_params(params))
+        self.catch = catch
+        if catch is not None and target is None:
+            target = TargetRegion.from_params(params, catch.stop)
+        self.target = target
+        self.stop_at_target = stop_at_target
+        self.stream = stream
+        self._calls = 0
+        x_init = params.x0 if x_init is None else float(x_init)
+        lo, hi = params["plant.x_min"], params["plant.x_max"]
+        if not math.isfinite(x_init) or not lo <= x_init <= hi:
+            raise ParameterError(
+                f"x_init = {x_init:g} m lies outside the stroke [{lo:g}, {hi:g}] m "
+                f"(positions are in metres, measured from the upper core)")
+        if not math.isfinite(v_init) or abs(v_init) > 100:
+            raise ParameterError(f"v_init = {v_init:g} m/s: expected a finite speed below 100 m/s")
+        self.eps = self.chain.dead_zone() if self.control.law != "none" else 0.0
+        imax = params["magnet.Imax"]
+        iref_max = self.chain.iref_max(imax)
+        if iref_max <= 0:
+            raise ParameterError(
+                f"coil.outer_band = {self.chain.coil.outer_band:g} A leaves no current below "
+                f"magnet.Imax = {imax:g} A")
+        self.E = self._pack_coil(iref_max)
+        self.S = self._pack_sensor()
+        self.C = self._pack_control()
+        self.T = self._pack_target()
+        self.B, self.A = self.chain.estimator.coefficients()
+        self.O = self.options.pack()
+        self.X = self._initial_state(x_init, float(v_init), float(t_start))
+        self.W = self.chain.estimator.initial_state(x_init + self.chain.sensor.offset)
+
+    # -- packing ---------------------------------------------------------------
+    def _pack_coil(self, iref_max: float) -> np.ndarray:
+        c = self.chain.coil
+        e = np.zeros(DK.E_SIZE)
+        e[DK.E_R], e[DK.E_LS], e[DK.E_LC], e[DK.E_LG] = c.R, c.L_leak, c.L_c, c.L_g0
+        e[DK.E_V], e[DK.E_H], e[DK.E_H2] = c.V, c.band, c.outer_band
+        e[DK.E_IREF_MAX] = iref_max
+        e[DK.E_ACT] = DK.ACT_COIL if self.chain.actuator == "coil" else DK.ACT_IDEAL
+        return e
+
+    def _pack_sensor(self) -> np.ndarray:
+        s = self.chain.sensor
+        a = np.zeros(DK.S_SIZE)
+        a[DK.S_TS], a[DK.S_WC], a[DK.S_SIGMA] = s.sample_period, s.omega, s.noise_std
+        a[DK.S_Q], a[DK.S_RANGE], a[DK.S_OFFSET] = s.quantum, s.range, s.offset
+        return a
+
+    def _pack_control(self) -> np.ndarray:
+        p, law = self.params, self.control
+        c = np.zeros(DK.C_SIZE)
+        c[DK.C_LAW] = {"none": K.LAW_NONE, "paper": K.LAW_PAPER,
+                       "energy": K.LAW_ENERGY}[law.law]
+        c[DK.C_K] = law.K
+        c[DK.C_EPS] = self.eps
+        stop = self.target.stop if self.target is not None else p["target.stop"]
+        x_stop = p["plant.x_max"] if stop == "open" else p["plant.x_min"]
+        c[DK.C_ESTAR] = 0.5 * p["plant.k"] * (x_stop - p.x0) ** 2
+        if law.kickoff is not None and law.kickoff.duration > 0:
+            c[DK.C_KICK_T] = law.kickoff.duration
+            c[DK.C_KICK_F] = law.kickoff.force
+            c[DK.C_KICK_DIR] = 1.0 if law.kickoff.direction == "open" else -1.0
+            c[DK.C_KICK_N] = law.kickoff.pulses
+        if self.catch is not None and self.target is not None:
+            c[DK.C_CATCH] = 1.0
+            c[DK.C_CATCH_I] = min(self.catch.current, p["magnet.Imax"])
+            c[DK.C_CATCH_DIR] = 1.0 if self.catch.stop == "open" else -1.0
+            c[DK.C_DET_XC] = self.target.xc
+            c[DK.C_DET_RX] = self.target.rx
+            c[DK.C_DET_RV] = self.target.rv
+        return c
+
+    def _pack_target(self) -> np.ndarray:
+        t = np.zeros(K.T_SIZE)
+        if self.target is not None:
+            t[K.T_ON] = 1.0
+            t[K.T_XC], t[K.T_RX], t[K.T_RV] = self.target.xc, self.target.rx, self.target.rv
+            t[K.T_TERMINAL] = 1.0 if self.stop_at_target else 0.0
+        return t
+
+    def _initial_state(self, x: float, v: float, t0: float) -> np.ndarray:
+        p = self.params
+        X = np.zeros(DK.X_SIZE)
+        on_stop = 0
+        if x <= p["plant.x_min"] and v <= 0:
+            x, v = p["plant.x_min"], -p["impact.r"] * v
+            on_stop = -1 if v == 0 else 0
+        elif x >= p["plant.x_max"] and v >= 0:
+            x, v = p["plant.x_max"], -p["impact.r"] * v
+            on_stop = 1 if v == 0 else 0
+        X[DK.X_T], X[DK.X_X], X[DK.X_V] = t0, x, v
+        X[DK.X_Z] = x
+        X[DK.X_S] = 1 if v > 0 else (-1 if v < 0 else 0)
+        X[DK.X_ONSTOP] = on_stop
+        kick = self.control.kickoff
+        X[DK.X_PHASE] = K.PH_KICK if (kick is not None and kick.duration > 0
+                                      and kick.force > 0) else K.PH_KEYON
+        X[DK.X_T0] = t0
+        X[DK.X_KICK_T0] = t0
+        X[DK.X_H] = self.options.h0
+        X[DK.X_XHAT] = x
+        X[DK.X_ENTERED] = 0.0
+        if self.target is not None and self.target.level(x, v) <= 1.0:
+            X[DK.X_ENTERED] = 1.0
+        return X
+
+    # -- running ---------------------------------------------------------------
+    @property
+    def t(self) -> float:
+        return float(self.X[DK.X_T])
+
+    def set_gain(self, K_new: float) -> None:
+        if not (math.isfinite(K_new) and K_new >= 0):
+            raise ParameterError(f"K = {K_new:g} N: expected a finite number >= 0")
+        self.control = self.control.with_gain(K_new)
+        self.C[DK.C_K] = K_new
+
+    def run(self, t_end: float, t_eval: np.ndarray | int | None = None) -> DigitalTrajectory:
+        """Advance to ``t_end`` and return what happened since the last call."""
+        t0 = self.t
+        if not (math.isfinite(t_end) and t_end >= t0):
+            raise ParameterError(f"t_end = {t_end:g} s: expected a finite time >= {t0:g} s")
+        if t_eval is None:
+            t_out = np.zeros(0)
+        elif isinstance(t_eval, int | np.integer):
+            t_out = np.linspace(t0, t_end, int(t_eval))
+        else:
+            t_out = np.asarray(t_eval, dtype=float)
+            if t_out.size and np.any(np.diff(t_out) < 0):
+                raise ParameterError("t_eval: sample times must be sorted")
+        ts = self.chain.sample_period
+        n_samples = int(math.floor((t_end - t0) / ts)) + 2
+        noise = self.chain.sensor.noise(n_samples, stream=self.stream * 100_003 + self._calls)
+        self._calls += 1
+        out = np.zeros((t_out.size, DK.OUT_SIZE))
+        rec = np.zeros((n_samples, DK.R_SIZE))
+        m = self.options.max_events
+        ev_t, ev_kind = np.zeros(m), np.zeros(m, dtype=np.int64)
+        ev_x, ev_v = np.zeros(m), np.zeros(m)
+        info = np.zeros(DK.I_SIZE)
+        for i in (DK.I_TK, DK.I_XK, DK.I_VK, DK.I_TDET, DK.I_XDET, DK.I_VDET, DK.I_TSEAT,
+                  DK.I_VSEAT, DK.I_THELD):
+            info[i] = np.nan
+        status = DK.digital_kernel(
+            self.plant.P, self.force.data, self.E, self.S, self.C, self.T, self.O, self.B,
+            self.A, self.X, self.W, noise, float(t_end), t_out, out, rec, ev_t, ev_kind, ev_x,
+            ev_v, info)
+        return self._result(status, t_out, out, rec, ev_t, ev_kind, ev_x, ev_v, info)
+
+    def _result(self, status, t_out, out, rec, ev_t, ev_kind, ev_x, ev_v, info):
+        ne, n_out, n_rec = int(info[DK.I_NEVENTS]), int(info[DK.I_NOUT]), int(info[DK.I_NREC])
+        events = DigitalEventLog(ev_t[:ne].copy(), ev_kind[:ne].copy(), ev_x[:ne].copy(),
+                                 ev_v[:ne].copy())
+        r = rec[:n_rec]
+        controller = ControllerRecord(r[:, DK.R_T].copy(), r[:, DK.R_XHAT].copy(),
+                                      r[:, DK.R_VHAT].copy(), r[:, DK.R_UREQ].copy(),
+                                      r[:, DK.R_IREF_U].copy(), r[:, DK.R_IREF_L].copy())
+        o = out[:n_out]
+        X = self.X
+        held = info[DK.I_THELD]
+        return DigitalTrajectory(
+            params=self.params, control=self.control, chain=self.chain,
+            t=t_out[:n_out].copy(), x=o[:, DK.OUT_X].copy(), v=o[:, DK.OUT_V].copy(),
+            u=o[:, DK.OUT_U].copy(), i_upper=o[:, DK.OUT_IU].copy(),
+            i_lower=o[:, DK.OUT_IL].copy(), events=events, status=K.STATUS_NAMES[status],
+            final={"t": float(X[DK.X_T]), "x": float(X[DK.X_X]), "v": float(X[DK.X_V]),
+                   "i_upper": float(X[DK.X_IU]), "i_lower": float(X[DK.X_IL])},
+            stats={"steps": int(info[DK.I_NSTEPS]), "rejected": int(info[DK.I_NREJECT]),
+                   "rhs_evaluations": int(info[DK.I_NRHS]), "events": ne,
+                   "samples": int(info[DK.I_NSAMPLES]),
+                   "coil_switches": int(info[DK.I_NSWITCH])},
+            controller=controller, eps=self.eps,
+            entry=_nan_to_none(info[DK.I_TK], info[DK.I_XK], info[DK.I_VK]),
+            detection=_nan_to_none(info[DK.I_TDET], info[DK.I_XDET], info[DK.I_VDET]),
+            seat=_nan_to_none(info[DK.I_TSEAT], self.catch_x(), info[DK.I_VSEAT]),
+            t_held=None if math.isnan(held) else float(held),
+            keyon_current_max=(float(info[DK.I_IU_MAX]), float(info[DK.I_IL_MAX])),
+            target=self.target, catch=self.catch, _plant=self.plant,
+        )
+
+    def catch_x(self) -> float:
+        if self.catch is None:
+            return math.nan
+        return self.params["plant.x_max" if self.catch.stop == "open" else "plant.x_min"]
+
+
+def simulate_digital(
+    params: Params,
+    control: KeyOnLaw | None = None,
+    *,
+    chain: DigitalChain | None = None,
+    x_init: float | None = None,
+    v_init: float = 0.0,
+    t_start: float = 0.0,
+    t_end: float = 0.5,
+    t_eval: np.ndarray | int | None = None,
+    target: TargetRegion | None = None,
+    stop_at_target: bool = False,
+    catch: Catch | None = None,
+    options: DigitalOptions | None = None,
+    plant: Plant | None = None,
+) -> DigitalTrajectory:
+    """Simulate the sampled closed loop of Fig. 20 from ``(x_init, v_init)``.
+
+    Same signature as :func:`~emva.simulate` plus ``chain`` (default: the
+    parameter set's ``[sensor]`` and ``[coil]`` sections, coil actuation).
+    """
+    loop = DigitalLoop(params, control, chain=chain, x_init=x_init, v_init=v_init,
+                       t_start=t_start, target=target, stop_at_target=stop_at_target,
+                       catch=catch, options=options, plant=plant)
+    return loop.run(t_end, t_eval)
+
