@@ -262,9 +262,14 @@ def simulate(
     elif isinstance(t_eval, int | np.integer):
         t_out = np.linspace(t_start, t_end, int(t_eval))
     else:
-        t_out = np.asarray(t_eval, dtype=float)
+        t_out = np.atleast_1d(np.asarray(t_eval, dtype=float))
+        if not np.all(np.isfinite(t_out)):
+            raise ParameterError("t_eval: sample times must be finite numbers")
         if t_out.size and np.any(np.diff(t_out) < 0):
             raise ParameterError("t_eval: sample times must be sorted")
+        if t_out.size and (t_out[0] < t_start or t_out[-1] > t_end):
+            raise ParameterError(
+                f"t_eval: sample times must lie in [t_start, t_end] = [{t_start:g}, {t_end:g}] s")
     target_stop = (target.stop if target is not None
                    else (catch.stop if catch is not None else params["target.stop"]))
     C = _pack_control(params, control, catch, target_stop)
