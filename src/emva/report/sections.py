@@ -154,6 +154,117 @@ def compute_robustness(params: Params, settings: dict) -> SectionOutput:
     return out
 
 
+# -- bifurcation (Figs. 7-13, Table III) ------------------------------------
+
+
+def compute_bifurcation(params: Params, settings: dict) -> SectionOutput:
+    from ..bifurcation import SweepOptions, bifurcation_analysis, phase_portraits
+    from ..plotting.bifurcation import plot_phase_portraits
+
+    imax_main = 18.0 if 18.0 in settings["imax"] else settings["imax"][-1]
+    orbits_only = bifurcation_analysis(params, imax=[i for i in settings["imax"]
+                                                     if i != imax_main])
+    study = bifurcation_analysis(params, imax=[imax_main],
+                                 sweep=SweepOptions(dk=settings["dk"]))
+    main = study.diagram(imax_main)
+    diagrams = sorted([*orbits_only.diagrams, main], key=lambda d: d.imax)
+    out = SectionOutput()
+    out.figures.append(Figure("fig7_bifurcation",
+                              f"Fig. 7: closed-loop bifurcation diagram, Imax = {imax_main:g} A "
+                              f"(sweeps at dk = {settings['dk']:g} N, exact cycles from the "
+                              "return map)", main.plot()))
+    portraits = phase_portraits(params.replace({"magnet.Imax": imax_main}),
+                                settings["portrait_gains"], orbits=main.orbits)
+    out.figures.append(Figure("figs8_13_portraits", "Figs. 8-13: phase portraits at "
+                              + ", ".join(f"{k:g}" for k in settings["portrait_gains"]) + " N",
+                              plot_phase_portraits(portraits)))
+    lm = main.landmarks
+    out.tables.append(Table(
+        "landmarks", f"Landmarks at Imax = {imax_main:g} A, each bracketed",
+        ["landmark", "K (N)", "low (N)", "high (N)", "method"],
+        [[name, m.K, m.interval[0] if m.interval else None,
+          m.interval[1] if m.interval else None, m.method] for name, m in lm.items()]))
+    rows = []
+    for d in diagrams:
+        dl = d.landmarks
+        rows.append([d.imax, dl["fold"].K, dl["hopf"].K, dl["grazing"].K,
+                     dl["target_entry"].K,
+                     "; ".join(f"{r.name} [{r.interval[0]:.3f}, {r.interval[1]:.3f})"
+                               for r in d.regions)])
+    out.tables.append(Table("table3_scenario", "Table III: the dynamic scenario for each Imax",
+                            ["Imax (A)", "fold (N)", "Hopf (N)", "grazing III/IV (N)",
+                             "target entry (N)", "regions"], rows))
+    grazing = [r[3] for r in rows]
+    out.numbers.update({"fold": lm["fold"].K, "hopf": lm["hopf"].K,
+                        "grazing": lm["grazing"].K, "target_entry": lm["target_entry"].K,
+                        "iii_iv_moves": all(a > b for a, b in zip(grazing, grazing[1:],
+                                                                  strict=False))})
+    sliding = lm.get("sliding")
+    out.paragraphs.append(
+        "Forward sweeps start from rest and continue the state from gain to gain; backward "
+        "sweeps start near the closed position (x = 1 mm, v = 0). Cycles are fixed points of "
+        "the return map on {v = 0, x > x0}, continued in K through the fold; the dashed green "
+        "curves are the paper's describing-function estimate."
+        + (f" The unstable cycle born at the fold ends on the equilibrium set at "
+           f"K = {sliding.K:.4f} N (a sliding bifurcation); beyond it the separatrix is the "
+           "edge of the equilibrium set." if sliding is not None else ""))
+    return out
+
+
+# -- the virtual bench (Figs. 15-19) ------------------------------------------
+
+
+def compute_bench(params: Params, settings: dict) -> SectionOutput:
+    from ..bifurcation import SweepOptions, bifurcation_analysis
+    from ..digital import compare_diagrams, digital_keyon
+    from ..keyon import keyon
+    from ..plotting._style import MM, new_figure
+
+    K = params["control.K"]
+    ideal = keyon(params, K)
+    bench = digital_keyon(params, K)
+    out = SectionOutput()
+    out.figures.append(Figure("fig19_bench_keyon",
+                              f"Fig. 19 on the virtual bench: key-on at K = {K:g} N",
+                              bench.plot()))
+    keys = ("reached", "t_k", "x_k", "v_k", "spec_ok", "i_upper_max", "i_lower_max",
+            "caught", "t_seat", "v_seat")
+    out.tables.append(Table("bench_keyon", "Key-on: ideal loop against the virtual bench",
+                            ["quantity", "ideal", "bench"],
+                            [[k, getattr(ideal, k), getattr(bench, k)] for k in keys]))
+    options = SweepOptions(dk=settings["dk"])
+    ideal_study = bifurcation_analysis(params, sweep=options)
+    cmp = compare_diagrams(params, ideal_study.table, ("forward", "backward"), options)
+    fig, ax = new_figure(1, 1, width=11, height=5)
+    it, dt = ideal_study.table, cmp.table
+    ax.plot(it.K, it.x * MM, ".", ms=2, color="0.6", label="ideal (forward + backward)")
+    for direction, color in (("forward", "C2"), ("backward", "C3")):
+        sel = dt.select(direction=direction)
+        ax.plot(sel.K, sel.x * MM, "o", ms=3, mfc="none", color=color,
+                label=f"bench, {direction}")
+    ax.set(xlabel="K (N)", ylabel="x on the section (mm)",
+           title="Fig. 15: ideal against virtual-bench bifurcation diagram")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    out.figures.append(Figure("fig15_bench_diagram", "Fig. 15: ideal and bench diagrams", fig))
+    out.tables.append(Table("bench_landmarks", "Landmark shifts, bench against ideal "
+                            "(brute force, same grid)", ["landmark", "ideal (N)", "bench (N)",
+                                                         "shift (N)"],
+                            [[s["name"], s["ideal"], s["digital"],
+                              s["shift"]] for s in cmp.shifts]))
+    out.paragraphs.append(
+        f"The bench samples every {bench.sample_period * 1e6:.0f} us, measures the position "
+        f"with a 37 kHz laser sensor, estimates the velocity with a derivative filter (dead "
+        f"zone eps = {bench.eps:.4f} m/s from its noise) and drives each coil with a "
+        f"hysteresis current loop from 12 V. Key-on at {K:g} N: ideal t_k = "
+        f"{ideal.t_k * 1e3:.1f} ms, bench {bench.t_k * 1e3:.1f} ms; whole opening "
+        f"{ideal.t_seat * 1e3:.1f} ms against {bench.t_seat * 1e3:.1f} ms (paper's bench: "
+        "70.2 ms).")
+    out.numbers.update({"bench_t_k": bench.t_k, "bench_t_seat": bench.t_seat,
+                        "bench_x_k": bench.x_k, "bench_v_k": bench.v_k})
+    return out
+
+
 # -- comparison with the paper ----------------------------------------------
 
 _PAPER_ROWS = [
@@ -173,6 +284,12 @@ _PAPER_ROWS = [
     ("bench K = 22: entry x (mm)", "6.17", "keyon_x_k_mm", 6.17, "compare", "comparison"),
     ("bench K = 22: entry v (m/s)", "0.07", "keyon_v_k", 0.07, "compare", "comparison"),
     ("bench K = 22: whole opening (ms)", "70.2", "keyon_t_seat_ms", 70.2, "compare",
+     "comparison"),
+    ("virtual bench K = 22: entry x (mm)", "6.17", "bench_x_k_mm", 6.17, "compare",
+     "comparison"),
+    ("virtual bench K = 22: entry v (m/s)", "0.07", "bench_v_k", 0.07, "compare",
+     "comparison"),
+    ("virtual bench K = 22: whole opening (ms)", "70.2", "bench_t_seat_ms", 70.2, "compare",
      "comparison"),
 ]
 
@@ -199,9 +316,9 @@ def _check(rule: str, value, paper) -> str:
 def comparison_table(numbers: dict, params: Params, is_preset: bool) -> Table:
     numbers = dict(numbers)
     numbers["Fs"] = params["friction.Fs"]
-    for key, scale in (("keyon_x_k", 1e3), ("keyon_t_seat", 1e3)):
+    for key in ("keyon_x_k", "keyon_t_seat", "bench_x_k", "bench_t_seat"):
         if numbers.get(key) is not None:
-            numbers[f"{key}_{'mm' if key.endswith('x_k') else 'ms'}"] = numbers[key] * scale
+            numbers[f"{key}_{'mm' if key.endswith('x_k') else 'ms'}"] = numbers[key] * 1e3
     rows = []
     for label, paper_text, key, paper, rule, tol in _PAPER_ROWS:
         value = numbers.get(key)
@@ -239,6 +356,15 @@ SECTIONS: list[Section] = [
             ("plant", "friction", "impact", "magnet", "control", "target"), compute_robustness,
             _quick_full({"imax": [18.0, 12.0], "samples": 100},
                         {"imax": [18.0, 12.0], "samples": 1000})),
+    Section("bifurcation", "Bifurcation analysis against the gain (Figs. 7-13, Table III)",
+            ("plant", "friction", "impact", "magnet", "target"), compute_bifurcation,
+            _quick_full({"imax": [12.0, 14.0, 16.0, 18.0], "dk": 0.25,
+                         "portrait_gains": [4.4, 4.8, 14.0, 19.45, 30.0]},
+                        {"imax": [12.0, 14.0, 16.0, 18.0], "dk": 0.05,
+                         "portrait_gains": [4.4, 4.8, 14.0, 19.45, 30.0]})),
+    Section("bench", "The virtual test bench against the ideal model (Figs. 15-19)",
+            ("plant", "friction", "impact", "magnet", "control", "target", "coil", "sensor"),
+            compute_bench, _quick_full({"dk": 1.0}, {"dk": 0.25})),
     Section("keyon", "The key-on manoeuvre at the chosen gain (Fig. 19)",
             ("plant", "friction", "impact", "magnet", "control", "target"), compute_keyon,
             _quick_full({}, {})),
