@@ -265,6 +265,57 @@ def compute_bench(params: Params, settings: dict) -> SectionOutput:
     return out
 
 
+# -- validation and sensitivity (Figs. 2-4) -----------------------------------
+
+
+def compute_validation(params: Params, settings: dict) -> SectionOutput:
+    from ..identification import FitOptions, GAOptions, identify, synth_free
+    from ..sensitivity import FRICTION_NAMES, sensitivity_analysis
+
+    out = SectionOutput()
+    # a bench-like record from a valve whose friction differs from the base set
+    truth = params.replace({k: params[k] * f for k, f in settings["truth"].items()})
+    record = synth_free(truth, seed=1)
+    ga = GAOptions(**settings["ga"])
+    fit = identify(record, params, ("Fc", "Fs", "vs", "b"),
+                   options=FitOptions(ga=ga, workers=1, profile_points=settings["profile"]),
+                   seed=1)
+    out.figures.append(Figure("fig2_identification", "Fig. 2: synthetic bench record (5 um "
+                              "noise, 50 kHz) against the identified model", fit.plot()))
+    rows = []
+    for name, fp in fit.fitted.items():
+        true = truth[f"friction.{name}"]
+        rows.append([name, true, fp.value, fp.stderr, 100 * (fp.value / true - 1),
+                     "yes" if fp.determined else "no"])
+    out.tables.append(Table("identification", "Identified friction parameters (the record "
+                            "was made from the 'true' values)",
+                            ["parameter", "true", "fitted", "std. error", "error (%)",
+                             "determined by the data"], rows))
+    out.paragraphs.append(
+        f"Genetic algorithm then Levenberg-Marquardt on J = integral of the squared position "
+        f"error; {fit.model_runs} model runs. "
+        + " ".join(html.escape(w) for w in fit.warnings))
+    sens = sensitivity_analysis(params, range_=0.2, steps=settings["steps"])
+    out.figures.append(Figure("fig3_fig4_sensitivity", "Figs. 3-4: sensitivity index (6) of "
+                              "the free response, one parameter at a time and all friction "
+                              "parameters together", sens.plot()))
+    out.tables.append(Table("sensitivity", "Index (6) in %, one parameter at a time",
+                            ["parameter", *[f"{100 * d:+.0f} %" for d in sens.deltas]],
+                            [[n.split(".")[1], *sens.index[n].tolist()] for n in sens.ranking]))
+    within = np.abs(sens.deltas) <= 0.1 + 1e-12
+    friction_10 = max(float(np.max(sens.index[n][within])) for n in FRICTION_NAMES)
+    together = float(np.max(sens.together.index)) if sens.together is not None else None
+    mk_10 = max(float(np.max(sens.index[n][within])) for n in ("plant.m", "plant.k"))
+    out.numbers.update({"sens_one_10": friction_10, "sens_all": together})
+    out.paragraphs.append(
+        f"Ranking: {', '.join(n.split('.')[1] for n in sens.ranking)}. The friction "
+        f"parameters move the free response by at most {friction_10:.2f} % at ±10 % "
+        f"(the paper: under 3 %) and {together:.2f} % all together at ±20 % (the paper: under "
+        f"6 %); the mass and the stiffness, which set the frequency, reach {mk_10:.1f} % at "
+        "±10 %: the index accumulates the phase drift.")
+    return out
+
+
 # -- comparison with the paper ----------------------------------------------
 
 _PAPER_ROWS = [
@@ -324,8 +375,9 @@ def comparison_table(numbers: dict, params: Params, is_preset: bool) -> Table:
         value = numbers.get(key)
         if isinstance(value, float):
             shown = round(value, 4)
+            # a difference only where the paper gives a value, not a bound
             diff = (round(value - paper, 4)
-                    if isinstance(paper, float) and not isinstance(paper, bool) else "")
+                    if rule.startswith(("abs", "compare")) and isinstance(paper, float) else "")
         else:
             shown, diff = value, ""
         if is_preset:
@@ -348,6 +400,14 @@ SECTIONS: list[Section] = [
             compute_model, _quick_full({}, {})),
     Section("magnet", "Magnet force law and current-limited bounds", ("plant", "magnet"),
             compute_magnet, _quick_full({"imax": [12.0, 18.0]}, {"imax": [12.0, 18.0]})),
+    Section("validation", "Identification, validation and sensitivity (Figs. 2-4)",
+            ("plant", "friction", "impact"), compute_validation,
+            _quick_full({"truth": {"friction.Fc": 1.15, "friction.b": 0.85}, "steps": 5,
+                         "ga": {"population": 16, "generations": 8, "parents": 6},
+                         "profile": 0},
+                        {"truth": {"friction.Fc": 1.15, "friction.b": 0.85}, "steps": 9,
+                         "ga": {"population": 32, "generations": 25, "parents": 10},
+                         "profile": 9})),
     Section("tuning", "Tuning the gain (Table IV)",
             ("plant", "friction", "impact", "magnet", "control", "target"), compute_tuning,
             _quick_full({"imax": [12.0, 14.0, 16.0, 18.0], "dk": 1.0, "tol": 0.05},
