@@ -69,7 +69,8 @@ def test_model_determined_rows_pass(quick_report):
     assert table.columns[-1] == "verdict"
     verdicts = {row[0]: row[-1] for row in table.rows}
     for label, verdict in verdicts.items():
-        assert verdict in ("pass", "comparison", "missing"), (label, verdict)
+        expected = "comparison" if "bench" in label else "pass"
+        assert verdict == expected, (label, verdict)
     # the bench measurements are comparisons, not pass/fail
     assert verdicts["bench K = 22: whole opening (ms)"] == "comparison"
 

@@ -47,27 +47,17 @@ def test_unsorted_samples_raise_parameter_error() -> None:
         emva.simulate(preset(), t_end=0.01, t_eval=np.array([0.0, 0.005, 0.002]))
 
 
-@pytest.mark.xfail(strict=True, reason="simulate() bug: sample times before t_start are filled "
-                   "with the first step's dense polynomial extrapolated backwards (x = 0.22 m, "
-                   "v = -5570 m/s for the preset); they should raise ParameterError")
-def test_samples_before_the_start_are_refused() -> None:
-    try:
-        traj = emva.simulate(preset(), t_end=0.01, t_eval=np.array([-0.01, 0.0, 0.001]))
-    except emva.ParameterError:
-        return
-    assert np.all(traj.t >= 0.0)
-    assert np.all((traj.x >= preset()["plant.x_min"]) & (traj.x <= preset()["plant.x_max"]))
-
-
-@pytest.mark.xfail(strict=True, reason="simulate() bug: a NaN sample time silently drops it "
-                   "and every later sample (3 asked, 1 returned); it should raise "
-                   "ParameterError")
-def test_non_finite_sample_times_are_refused() -> None:
-    try:
-        traj = emva.simulate(preset(), t_end=0.01, t_eval=np.array([0.0, np.nan, 0.001]))
-    except emva.ParameterError:
-        return
-    assert traj.t.size == 3
+@pytest.mark.parametrize("t_eval", [
+    [-0.01, 0.0, 0.001],  # before the start: was filled by extrapolating the first step
+    [0.0, 0.005, 0.02],  # after the end: was silently dropped
+    [0.0, np.nan, 0.001],  # not finite: dropped with every later sample
+    [0.0, np.inf],
+])
+def test_sample_times_outside_the_run_are_refused(t_eval: list[float]) -> None:
+    # Regression (fixed in 88e31b2): before, t_eval = [-0.01, 0, 0.001] gave
+    # x = 0.22 m, v = -5570 m/s at t = -0.01 s, and a NaN truncated the samples.
+    with pytest.raises(emva.ParameterError, match="t_eval"):
+        emva.simulate(preset(), t_end=0.01, t_eval=np.array(t_eval))
 
 
 def test_event_log_records_and_kinds_agree() -> None:
