@@ -108,7 +108,9 @@ def friction_moving(P, s, v):
         arg = -q if w >= 0.0 else q
     if arg > 50.0:
         arg = 50.0
-    return s * (P[P_FC] + (P[P_FS] - P[P_FC]) * math.exp(arg)) + P[P_B] * v
+    # far from v = 0 the Stribeck term is below 1e-17 of (Fs - Fc): skip exp
+    e = math.exp(arg) if arg > -40.0 else 0.0
+    return s * (P[P_FC] + (P[P_FS] - P[P_FC]) * e) + P[P_B] * v
 
 
 @nb.njit(cache=True, inline="always")
@@ -511,13 +513,6 @@ def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out,
         fac = 10.0 if err == 0.0 else min(10.0, 0.9 * err ** -0.2)
         h_next = h * fac
 
-        # dense output coefficients
-        for j in range(4):
-            qx[j] = (kx1 * DP[0, j] + kx3 * DP[2, j] + kx4 * DP[3, j]
-                     + kx5 * DP[4, j] + kx6 * DP[5, j] + kx7 * DP[6, j])
-            qv[j] = (kv1 * DP[0, j] + kv3 * DP[2, j] + kv4 * DP[3, j]
-                     + kv5 * DP[4, j] + kv6 * DP[5, j] + kv7 * DP[6, j])
-
         # ---- events on [t, t + h] ----------------------------------------------
         active[:] = False
         active[0] = True
@@ -536,7 +531,28 @@ def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out,
         best_theta = 2.0
         best = -1
         theta_turn = -1.0  # a turning point inside the step, if any
-        for e in range(kinds.size):
+        # cheap screen of the common events at the step end: most steps have
+        # none, and then the general loop below is skipped
+        maybe = s * v_new <= 0.0 or (x_max - x_new <= 0.0 if s > 0 else x_new - x_min <= 0.0)
+        if not maybe and active[2]:
+            d = 1 if ur > 0.0 else -1
+            gsat = abs(ur) - bound_towards(P, bound, x_new, d)
+            maybe = (gsat <= 0.0) if sat == 1 else (gsat >= 0.0)
+        if not maybe and active[5]:
+            ax_ = (x_new - T[T_XC]) / T[T_RX]
+            av_ = v_new / T[T_RV]
+            maybe = ax_ * ax_ + av_ * av_ <= 1.0 or abs(0.5 * (x + x_new) - T[T_XC]) < (
+                T[T_RX] + 0.5 * h * (abs(v) + abs(v_new)))
+        if not maybe:
+            maybe = active[3] or active[4] or active[6]
+        if maybe or (i_out < n_out and t_out[i_out] <= t + h):
+            # dense output coefficients, only when an event or a sample needs them
+            for j in range(4):
+                qx[j] = (kx1 * DP[0, j] + kx3 * DP[2, j] + kx4 * DP[3, j]
+                         + kx5 * DP[4, j] + kx6 * DP[5, j] + kx7 * DP[6, j])
+                qv[j] = (kv1 * DP[0, j] + kv3 * DP[2, j] + kv4 * DP[3, j]
+                         + kv5 * DP[4, j] + kv6 * DP[5, j] + kv7 * DP[6, j])
+        for e in range(kinds.size if maybe else 0):
             if not active[e]:
                 continue
             kind = kinds[e]
