@@ -87,7 +87,8 @@ def run(args) -> int:
                   f"v = {exp['v_k']:.2f} m/s, whole opening {exp['t_open'] * 1e3:.1f} ms; "
                   f"{'model' if c == 'ideal' else 'bench'}: x = {r.x_k * 1e3:.2f} mm, "
                   f"v = {r.v_k:.2f} m/s, "
-                  f"t_k = {r.t_k * 1e3:.1f} ms, opening {r.t_seat * 1e3:.1f} ms")
+                  f"t_k = {r.t_k * 1e3:.1f} ms, "
+                  + (f"opening {r.t_seat * 1e3:.1f} ms" if r.caught else "catch failed"))
     if plot is not None:
         print(f"figure: {plot}")
     return 0
