@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 import tomllib
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -209,8 +209,8 @@ class Params:
     """
 
     values: Mapping[str, Mapping[str, Any]]
-    source: str = "<dict>"
-    base_dir: str = "."
+    source: str = field(default="<dict>", compare=False)  # where the values came from
+    base_dir: str = field(default=".", compare=False)
 
     # -- access ---------------------------------------------------------
     def __getitem__(self, dotted: str) -> Any:
@@ -247,7 +247,7 @@ class Params:
                 raise ParameterError(
                     f"{_shown(dotted)}: unknown parameter (sections: {', '.join(SCHEMA)})")
             raw.setdefault(section, {})[key] = value
-        return validate(raw, source=self.source, base_dir=self.base_dir)
+        return validate(raw, source=f"{self.source} with overrides", base_dir=self.base_dir)
 
     def to_dict(self) -> dict[str, dict[str, Any]]:
         return {s: dict(v) for s, v in self.values.items()}
