@@ -23,10 +23,13 @@ def test_keyon_digital_prints_both_chains_in_one_table(capsys):
 def test_bifurcation_digital_reports_landmark_shifts(capsys, tmp_path):
     out = tmp_path / "points.csv"
     argv = ["bifurcation", "--kmin", "8", "--kmax", "26", "--dk", "6", "--transient", "0.1",
-            "--samples", "6", "--workers", "1", "--digital", "--out", str(out), "--json"]
+            "--samples", "6", "--workers", "1", "--digital", "--out", str(out), "--json",
+            "--plot", str(tmp_path / "fig7.png")]
     assert main(argv) == 0
     rows = json.loads(capsys.readouterr().out)
     shifts = {r["name"]: r for r in rows[0]["digital"]["shifts"]}
     assert set(shifts) == {"fold", "hopf", "grazing", "target_entry"}
     assert shifts["grazing"]["digital"] >= shifts["grazing"]["ideal"]
     assert (tmp_path / "points-digital-18A.csv").exists()
+    # Fig. 15: the bench diagram over the ideal one, beside the ideal figure
+    assert (tmp_path / "fig7-digital-18A.png").stat().st_size > 10_000

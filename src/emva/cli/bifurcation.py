@@ -66,7 +66,9 @@ def register(sub) -> None:
                    help="width of the landmark brackets (default 1e-5 N)")
     g.add_argument("--digital", action="store_true",
                    help="also sweep through the digital bench ([sensor], [coil]; "
-                   "docs/digital.md) on the same grid and report the landmark shifts (Fig. 15)")
+                   "docs/digital.md) on the same grid and report the landmark shifts; with "
+                   "--plot FILE also FILE-digital-<Imax>A with the bench over the ideal "
+                   "diagram (Fig. 15)")
     add_parallel_args(p)
     p.add_argument("--out", metavar="FILE", help="Poincaré points as a tidy table "
                    "(imax, direction, K, kind, x, v, t): .csv or .parquet")
@@ -107,6 +109,14 @@ def run(args) -> int:
         study.write_table_iii(table3)
     if plot is not None:
         study.plot(plot)
+        if bench:
+            from ..plotting.digital import plot_diagram_comparison
+
+            for b in bench:
+                bench_plot = plot.with_name(f"{plot.stem}-digital-{b.imax:g}A{plot.suffix}")
+                plot_diagram_comparison(study.table, b, bench_plot)
+                if not args.json:
+                    print(f"figure (Fig. 15, bench over ideal): {bench_plot}")
     if args.json:
         rows = study.to_dict()
         for row, b in zip(rows, bench, strict=False):

@@ -218,7 +218,7 @@ def compute_bench(params: Params, settings: dict) -> SectionOutput:
     from ..bifurcation import SweepOptions, bifurcation_analysis
     from ..digital import compare_diagrams, digital_keyon
     from ..keyon import keyon
-    from ..plotting._style import MM, new_figure
+    from ..plotting.digital import plot_diagram_comparison
 
     K = params["control.K"]
     ideal = keyon(params, K)
@@ -235,17 +235,7 @@ def compute_bench(params: Params, settings: dict) -> SectionOutput:
     options = SweepOptions(dk=settings["dk"])
     ideal_study = bifurcation_analysis(params, sweep=options)
     cmp = compare_diagrams(params, ideal_study.table, ("forward", "backward"), options)
-    fig, ax = new_figure(1, 1, width=11, height=5)
-    it, dt = ideal_study.table, cmp.table
-    ax.plot(it.K, it.x * MM, ".", ms=2, color="0.6", label="ideal (forward + backward)")
-    for direction, color in (("forward", "C2"), ("backward", "C3")):
-        sel = dt.select(direction=direction)
-        ax.plot(sel.K, sel.x * MM, "o", ms=3, mfc="none", color=color,
-                label=f"bench, {direction}")
-    ax.set(xlabel="K (N)", ylabel="x on the section (mm)",
-           title="Fig. 15: ideal against virtual-bench bifurcation diagram")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+    fig = plot_diagram_comparison(ideal_study.table, cmp)
     out.figures.append(Figure("fig15_bench_diagram", "Fig. 15: ideal and bench diagrams", fig))
     out.tables.append(Table("bench_landmarks", "Landmark shifts, bench against ideal "
                             "(brute force, same grid)", ["landmark", "ideal (N)", "bench (N)",
