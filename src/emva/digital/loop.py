@@ -20,7 +20,7 @@ from ..control import Catch, KeyOnLaw
 from ..errors import ParameterError
 from ..magnet import force_law_from_params
 from ..params import Params
-from ..simulate import EventLog, Plant
+from ..simulate import EventLog, Plant, SimulationOptions
 from ..target import TargetRegion
 from . import _kernel as DK
 from .actuator import ForceTable
@@ -34,21 +34,13 @@ EVENT_NAMES = K.EVENT_NAMES + ("catch_start",)
 
 
 @dataclass(frozen=True)
-class DigitalOptions:
+class DigitalOptions(SimulationOptions):
     """Integrator and safety settings (SI units); as :class:`~emva.SimulationOptions`
-    plus ``atol_i`` (A) for the coil currents."""
+    plus ``atol_i`` (A) for the coil currents, and a tighter default ``rtol``
+    (the hysteresis switches make many short segments)."""
 
     rtol: float = 1e-9
-    atol_x: float = 1e-12
-    atol_v: float = 1e-9
     atol_i: float = 1e-8
-    h_max: float = 2e-4
-    h0: float = 1e-6
-    max_steps: int = 5_000_000
-    max_events: int = 200_000
-    event_tol: float = 1e-12
-    zeno_v: float = 1e-6
-    stop_when_held: bool = True
 
     def pack(self) -> np.ndarray:
         o = np.zeros(DK.O_SIZE)
