@@ -11,25 +11,25 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from typing import Literal
 
 from ..control import Catch, KeyOnLaw
 from ..errors import ParameterError
-from ..keyon import natural_rise_time
+from ..keyon import KeyOnResult, natural_rise_time
 from ..params import Params
 from ..target import TargetRegion
 from .chain import DigitalChain
-from .loop import DigitalOptions, DigitalTrajectory, simulate_digital
+from .loop import DigitalOptions, simulate_digital
 from .sensor import EstimatorDelay
 
 __all__ = ["DigitalKeyOnResult", "digital_keyon", "digital_keyon_many"]
 
 
 @dataclass(frozen=True)
-class DigitalKeyOnResult:
-    """One digital key-on manoeuvre (SI units); the fields of
-    :class:`emva.keyon.KeyOnResult` first, then the digital ones.
+class DigitalKeyOnResult(KeyOnResult):
+    """One digital key-on manoeuvre (SI units): the fields of
+    :class:`emva.keyon.KeyOnResult`, then the digital ones.
 
     ``t_k, x_k, v_k``: first entry of the true state into the target region;
     ``i_*_max``: the largest actual coil currents before the catch;
@@ -40,51 +40,24 @@ class DigitalKeyOnResult:
     controller's estimate was inside the target (the catch starts there).
     """
 
-    K: float
-    imax: float
-    law: str
-    target: str
-    reached: bool
-    t_k: float
-    x_k: float
-    v_k: float
-    t_n: float
-    t_max: float
-    spec_ok: bool
-    spec_failures: tuple[str, ...]
-    i_upper_max: float
-    i_lower_max: float
-    current_saturated: bool
-    caught: bool
-    t_seat: float
-    v_seat: float
-    t_detect: float
-    x_detect: float
-    v_detect: float
-    eps: float
-    estimator_delay: EstimatorDelay
-    sample_period: float
-    trajectory: DigitalTrajectory | None = field(default=None, repr=False, compare=False)
+    t_detect: float = math.nan
+    x_detect: float = math.nan
+    v_detect: float = math.nan
+    eps: float = math.nan
+    estimator_delay: EstimatorDelay | None = None
+    sample_period: float = math.nan
 
     def to_dict(self) -> dict:
-        keys = ("K", "imax", "law", "target", "reached", "t_k", "x_k", "v_k", "spec_ok",
-                "i_upper_max", "i_lower_max", "current_saturated", "caught", "t_seat",
-                "v_seat", "t_n", "t_max")
-        out: dict = {k: getattr(self, k) for k in keys}
-        out["spec_failures"] = list(self.spec_failures)
+        out = super().to_dict()
         d = self.estimator_delay
         out["digital"] = {
             "t_detect": self.t_detect, "x_detect": self.x_detect, "v_detect": self.v_detect,
             "eps": self.eps, "sample_period": self.sample_period,
-            "estimator_delay": {"frequency": d.frequency, "phase_deg": d.phase_deg,
-                                "delay": d.delay, "gain": d.gain},
+            "estimator_delay": None if d is None else {
+                "frequency": d.frequency, "phase_deg": d.phase_deg, "delay": d.delay,
+                "gain": d.gain},
         }
         return out
-
-    def plot(self, path=None):
-        from ..plotting.keyon import plot_keyon
-
-        return plot_keyon(self, path)
 
 
 def digital_keyon(
