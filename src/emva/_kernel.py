@@ -289,6 +289,44 @@ def _event_value(kind, P, C, T, bound, x, v, s, ur):
 
 
 @nb.njit(cache=True)
+def _stages(P, C, bound, catch, phase, t, x, v, s, dz, eside, sat, ur, generic, kx1, kv1, h):
+    """Stages 2-6 of a Dormand-Prince step of size h and its 5th-order result."""
+    xs = x + h * A21 * kx1
+    vs_ = v + h * A21 * kv1
+    u = (u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
+         if generic else segment_u(P, bound, xs, ur, sat))
+    kx2 = vs_
+    kv2 = accel(P, xs, vs_, s, u)
+    xs = x + h * (A31 * kx1 + A32 * kx2)
+    vs_ = v + h * (A31 * kv1 + A32 * kv2)
+    u = (u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
+         if generic else segment_u(P, bound, xs, ur, sat))
+    kx3 = vs_
+    kv3 = accel(P, xs, vs_, s, u)
+    xs = x + h * (A41 * kx1 + A42 * kx2 + A43 * kx3)
+    vs_ = v + h * (A41 * kv1 + A42 * kv2 + A43 * kv3)
+    u = (u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
+         if generic else segment_u(P, bound, xs, ur, sat))
+    kx4 = vs_
+    kv4 = accel(P, xs, vs_, s, u)
+    xs = x + h * (A51 * kx1 + A52 * kx2 + A53 * kx3 + A54 * kx4)
+    vs_ = v + h * (A51 * kv1 + A52 * kv2 + A53 * kv3 + A54 * kv4)
+    u = (u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
+         if generic else segment_u(P, bound, xs, ur, sat))
+    kx5 = vs_
+    kv5 = accel(P, xs, vs_, s, u)
+    xs = x + h * (A61 * kx1 + A62 * kx2 + A63 * kx3 + A64 * kx4 + A65 * kx5)
+    vs_ = v + h * (A61 * kv1 + A62 * kv2 + A63 * kv3 + A64 * kv4 + A65 * kv5)
+    u = (u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
+         if generic else segment_u(P, bound, xs, ur, sat))
+    kx6 = vs_
+    kv6 = accel(P, xs, vs_, s, u)
+    x_new = x + h * (B1 * kx1 + B3 * kx3 + B4 * kx4 + B5 * kx5 + B6 * kx6)
+    v_new = v + h * (B1 * kv1 + B3 * kv3 + B4 * kv4 + B5 * kv5 + B6 * kv6)
+    return kx3, kx4, kx5, kx6, kv3, kv4, kv5, kv6, x_new, v_new
+
+
+@nb.njit(cache=True)
 def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out,
                     out_x, out_v, out_u, ev_t, ev_kind, ev_x, ev_v, info):
     rtol = O[O_RTOL]
@@ -460,38 +498,8 @@ def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out,
             kv1 = accel(P, x, v, s, u1)
             n_rhs += 1
             have_k1 = True
-        xs = x + h * A21 * kx1
-        vs_ = v + h * A21 * kv1
-        u2 = (u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
-              if generic else segment_u(P, bound, xs, ur, sat))
-        kx2 = vs_
-        kv2 = accel(P, xs, vs_, s, u2)
-        xs = x + h * (A31 * kx1 + A32 * kx2)
-        vs_ = v + h * (A31 * kv1 + A32 * kv2)
-        u3 = (u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
-              if generic else segment_u(P, bound, xs, ur, sat))
-        kx3 = vs_
-        kv3 = accel(P, xs, vs_, s, u3)
-        xs = x + h * (A41 * kx1 + A42 * kx2 + A43 * kx3)
-        vs_ = v + h * (A41 * kv1 + A42 * kv2 + A43 * kv3)
-        u4 = (u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
-              if generic else segment_u(P, bound, xs, ur, sat))
-        kx4 = vs_
-        kv4 = accel(P, xs, vs_, s, u4)
-        xs = x + h * (A51 * kx1 + A52 * kx2 + A53 * kx3 + A54 * kx4)
-        vs_ = v + h * (A51 * kv1 + A52 * kv2 + A53 * kv3 + A54 * kv4)
-        u5 = (u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
-              if generic else segment_u(P, bound, xs, ur, sat))
-        kx5 = vs_
-        kv5 = accel(P, xs, vs_, s, u5)
-        xs = x + h * (A61 * kx1 + A62 * kx2 + A63 * kx3 + A64 * kx4 + A65 * kx5)
-        vs_ = v + h * (A61 * kv1 + A62 * kv2 + A63 * kv3 + A64 * kv4 + A65 * kv5)
-        u6 = (u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
-              if generic else segment_u(P, bound, xs, ur, sat))
-        kx6 = vs_
-        kv6 = accel(P, xs, vs_, s, u6)
-        x_new = x + h * (B1 * kx1 + B3 * kx3 + B4 * kx4 + B5 * kx5 + B6 * kx6)
-        v_new = v + h * (B1 * kv1 + B3 * kv3 + B4 * kv4 + B5 * kv5 + B6 * kv6)
+        kx3, kx4, kx5, kx6, kv3, kv4, kv5, kv6, x_new, v_new = _stages(
+            P, C, bound, catch, phase, t, x, v, s, dz, eside, sat, ur, generic, kx1, kv1, h)
         u7 = (u_applied(P, C, bound, catch, phase, t, x_new, v_new, s, dz, eside, sat)
               if generic else segment_u(P, bound, x_new, ur, sat))
         kx7 = v_new
@@ -678,39 +686,10 @@ def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out,
             # redone step land it on the stop (the dense output is one order
             # less accurate, and snapping x alone would change the energy)
             for _newton in range(3):
-                xs = x + h_ev * A21 * kx1
-                vs_ = v + h_ev * A21 * kv1
-                u2 = (u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
-                      if generic else segment_u(P, bound, xs, ur, sat))
-                kx2 = vs_
-                kv2 = accel(P, xs, vs_, s, u2)
-                xs = x + h_ev * (A31 * kx1 + A32 * kx2)
-                vs_ = v + h_ev * (A31 * kv1 + A32 * kv2)
-                u3 = (u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
-                      if generic else segment_u(P, bound, xs, ur, sat))
-                kx3 = vs_
-                kv3 = accel(P, xs, vs_, s, u3)
-                xs = x + h_ev * (A41 * kx1 + A42 * kx2 + A43 * kx3)
-                vs_ = v + h_ev * (A41 * kv1 + A42 * kv2 + A43 * kv3)
-                u4 = (u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
-                      if generic else segment_u(P, bound, xs, ur, sat))
-                kx4 = vs_
-                kv4 = accel(P, xs, vs_, s, u4)
-                xs = x + h_ev * (A51 * kx1 + A52 * kx2 + A53 * kx3 + A54 * kx4)
-                vs_ = v + h_ev * (A51 * kv1 + A52 * kv2 + A53 * kv3 + A54 * kv4)
-                u5 = (u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
-                      if generic else segment_u(P, bound, xs, ur, sat))
-                kx5 = vs_
-                kv5 = accel(P, xs, vs_, s, u5)
-                xs = x + h_ev * (A61 * kx1 + A62 * kx2 + A63 * kx3 + A64 * kx4 + A65 * kx5)
-                vs_ = v + h_ev * (A61 * kv1 + A62 * kv2 + A63 * kv3 + A64 * kv4 + A65 * kv5)
-                u6 = (u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
-                      if generic else segment_u(P, bound, xs, ur, sat))
-                kx6 = vs_
-                kv6 = accel(P, xs, vs_, s, u6)
+                (kx3, kx4, kx5, kx6, kv3, kv4, kv5, kv6, x_ev, v_ev) = _stages(
+                    P, C, bound, catch, phase, t, x, v, s, dz, eside, sat, ur, generic,
+                    kx1, kv1, h_ev)
                 n_rhs += 5
-                x_ev = x + h_ev * (B1 * kx1 + B3 * kx3 + B4 * kx4 + B5 * kx5 + B6 * kx6)
-                v_ev = v + h_ev * (B1 * kv1 + B3 * kv3 + B4 * kv4 + B5 * kv5 + B6 * kv6)
                 if kinds[best] != EV_IMPACT or v_ev == 0.0:
                     break
                 dt_fix = -((x_ev - x_max) if s > 0 else (x_ev - x_min)) / v_ev
