@@ -19,8 +19,10 @@ def _sweep_points(ax, table, *, label_prefix: str = "") -> None:
         if not len(sel):
             continue
         moving = sel.kind != "rest"
+        # tens of thousands of points: rasterised, so the SVG stays small
         ax.plot(sel.K[moving], sel.x[moving] * MM, "o", ms=2.2, color=color, mec="none",
-                alpha=0.8, label=f"{label_prefix}{direction} sweep (Poincaré points)")
+                alpha=0.8, label=f"{label_prefix}{direction} sweep (Poincaré points)",
+                rasterized=True)
         rest = ~moving
         if np.any(rest):
             ax.plot(sel.K[rest], sel.x[rest] * MM, "s", ms=2.2, color=color, mec="none",
@@ -236,7 +238,7 @@ def plot_phase_portraits(portraits, path=None):
     for ax, pp in zip(axes.flat, portraits, strict=False):
         p = pp.params
         for o in pp.orbits:
-            ax.plot(o.x * MM, o.v, **_ROLE_STYLE.get(o.role, {}))
+            ax.plot(o.x * MM, o.v, rasterized=True, **_ROLE_STYLE.get(o.role, {}))
             if o.role == "trajectory":
                 ax.plot(o.start[0] * MM, o.start[1], ".", color="0.3", ms=4)
         eq = pp.equilibrium
@@ -270,7 +272,7 @@ def _portrait_zoom(ax, pp) -> None:
     span = max([eq.half_width * 1.8] + [abs(c.x - x0) * 1.5 for c in small])
     sub = ax.inset_axes([0.6, 0.04, 0.38, 0.38])
     for o in pp.orbits:
-        sub.plot(o.x * MM, o.v, **_ROLE_STYLE.get(o.role, {}))
+        sub.plot(o.x * MM, o.v, rasterized=True, **_ROLE_STYLE.get(o.role, {}))
     sub.plot([eq.lo * MM, eq.hi * MM], [0, 0], color="tab:blue", lw=4, solid_capstyle="butt")
     vmax = 0.15 if not small else max(0.02, 1.2 * 816 * max(abs(c.x - x0) for c in small))
     sub.set(xlim=((x0 - span) * MM, (x0 + span) * MM), ylim=(-vmax, vmax))

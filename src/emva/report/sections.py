@@ -20,7 +20,8 @@ from ._base import Figure, Section, SectionOutput, Table
 
 def compute_model(params: Params, settings: dict) -> SectionOutput:
     rows = []
-    for section in ("plant", "friction", "impact", "magnet", "control", "target"):
+    for section in ("plant", "friction", "impact", "magnet", "control", "target", "coil",
+                    "sensor"):
         for key in SCHEMA[section]:
             value = params[f"{section}.{key.name}"]
             if key.name == "table" and not value:
@@ -386,7 +387,8 @@ def _quick_full(quick_value, full_value):
 
 SECTIONS: list[Section] = [
     Section("model", "The model and its parameters (Table I)",
-            ("meta", "plant", "friction", "impact", "magnet", "control", "target"),
+            ("meta", "plant", "friction", "impact", "magnet", "control", "target", "coil",
+             "sensor"),
             compute_model, _quick_full({}, {})),
     Section("magnet", "Magnet force law and current-limited bounds", ("plant", "magnet"),
             compute_magnet, _quick_full({"imax": [12.0, 18.0]}, {"imax": [12.0, 18.0]})),
