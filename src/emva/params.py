@@ -59,7 +59,8 @@ class Key:
         hi = "inf" if self.hi is None else f"{self.hi:g}"
         left = "(" if (self.lo is None or self.lo_open) else "["
         right = ")" if (self.hi is None or self.hi_open) else "]"
-        return f"a finite number in {left}{lo}, {hi}{right} {self.unit}".rstrip()
+        unit = "" if self.unit in ("", "-") else f" {self.unit}"
+        return f"a finite number in {left}{lo}, {hi}{right}{unit}"
 
 
 def _k(name: str, unit: str, doc: str, **kw: Any) -> Key:
