@@ -1,66 +1,79 @@
-"""emva: key-on control of double-magnet electromechanical valve actuators."""
+"""emva: key-on control of double-magnet electromechanical valve actuators.
 
-from .bifurcation import (
-    BifurcationDiagram,
-    BifurcationStudy,
-    Landmark,
-    OrbitOptions,
-    PoincareTable,
-    ReturnMap,
-    SweepOptions,
-    analyse_orbits,
-    bifurcation_analysis,
-    phase_portraits,
-)
-from .control import OPEN_LOOP, Catch, KeyOnLaw, Kickoff
-from .digital import (
-    DigitalChain,
-    DigitalTrajectory,
-    digital_keyon,
-    digital_sweep,
-    simulate_digital,
-)
-from .errors import DataFileError, EmvaInputError, ParameterError
-from .identification import (
-    FitOptions,
-    GAOptions,
-    Identification,
-    LaserSensor,
-    identify,
-    load_free,
-    load_onset,
-    synth_free,
-    synth_onset,
-)
-from .keyon import KeyOnResult, keyon, keyon_many, natural_rise_time
-from .magnet import InverseSquareLaw, TabulatedForceMap, coil_currents, force_law_from_params
-from .params import Params, available_presets, load_params
-from .robustness import (
-    CornerResult,
-    MonteCarloResult,
-    friction_corners,
-    load_distributions,
-    monte_carlo,
-)
-from .sensitivity import SensitivityResult, sensitivity_analysis, sensitivity_index
-from .simulate import EventLog, Plant, SimulationOptions, Trajectory, simulate
-from .target import TargetRegion
-from .tuning import GainInterval, ImpactLimit, TuningResult, tune
+The public API. Names are loaded on first use (PEP 562), so that ``import
+emva`` and the command line start fast: the analysis packages pull in numba,
+python-control, pygad and matplotlib only when they are needed.
+"""
 
-__all__ = [
-    "OPEN_LOOP", "Catch", "DataFileError", "EmvaInputError", "EventLog", "InverseSquareLaw",
-    "KeyOnLaw", "Kickoff", "ParameterError", "Params", "Plant", "SimulationOptions",
-    "TabulatedForceMap", "TargetRegion", "Trajectory", "available_presets", "coil_currents",
-    "force_law_from_params", "load_params", "simulate",
-    "KeyOnResult", "keyon", "keyon_many", "natural_rise_time",
-    "CornerResult", "MonteCarloResult", "friction_corners", "load_distributions", "monte_carlo",
-    "GainInterval", "ImpactLimit", "TuningResult", "tune",
-    "DigitalChain", "DigitalTrajectory", "digital_keyon", "digital_sweep", "simulate_digital",
-    "BifurcationDiagram", "BifurcationStudy", "Landmark", "OrbitOptions", "PoincareTable",
-    "ReturnMap", "SweepOptions", "analyse_orbits", "bifurcation_analysis", "phase_portraits",
-    "FitOptions", "GAOptions", "Identification", "LaserSensor", "identify", "load_free",
-    "load_onset", "synth_free", "synth_onset",
-    "SensitivityResult", "sensitivity_analysis", "sensitivity_index",
-]
+from __future__ import annotations
+
+import importlib
+from typing import Any
 
 __version__ = "0.1.0"
+
+# Two functions share their name with their module: bind them now, because
+# importing a submodule sets the package attribute of that name to the module.
+from .keyon import keyon as keyon  # noqa: E402
+from .simulate import simulate as simulate  # noqa: E402
+
+_EXPORTS: dict[str, tuple[str, ...]] = {
+    ".bifurcation": (
+        "BifurcationDiagram", "BifurcationStudy", "Landmark", "OrbitOptions", "PoincareTable",
+        "ReturnMap", "SweepOptions", "analyse_orbits", "bifurcation_analysis", "phase_portraits",
+    ),
+    ".control": (
+        "OPEN_LOOP", "Catch", "KeyOnLaw", "Kickoff",
+    ),
+    ".digital": (
+        "DigitalChain", "DigitalTrajectory", "digital_keyon", "digital_sweep", "simulate_digital",
+    ),
+    ".errors": (
+        "DataFileError", "EmvaInputError", "ParameterError",
+    ),
+    ".identification": (
+        "FitOptions", "GAOptions", "Identification", "LaserSensor", "identify", "load_free",
+        "load_onset", "synth_free", "synth_onset",
+    ),
+    ".keyon": (
+        "KeyOnResult", "keyon", "keyon_many", "natural_rise_time",
+    ),
+    ".magnet": (
+        "InverseSquareLaw", "TabulatedForceMap", "coil_currents", "force_law_from_params",
+    ),
+    ".params": (
+        "Params", "available_presets", "load_params",
+    ),
+    ".robustness": (
+        "CornerResult", "MonteCarloResult", "friction_corners", "load_distributions",
+        "monte_carlo",
+    ),
+    ".sensitivity": (
+        "SensitivityResult", "sensitivity_analysis", "sensitivity_index",
+    ),
+    ".simulate": (
+        "EventLog", "Plant", "SimulationOptions", "Trajectory", "simulate",
+    ),
+    ".target": (
+        "TargetRegion",
+    ),
+    ".tuning": (
+        "GainInterval", "ImpactLimit", "TuningResult", "tune",
+    ),
+}
+_WHERE = {name: module for module, names in _EXPORTS.items() for name in names}
+__all__ = sorted(_WHERE)
+
+
+def __getattr__(name: str) -> Any:
+    module = _WHERE.get(name)
+    if module is None:
+        raise AttributeError(f"module 'emva' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module, __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
+

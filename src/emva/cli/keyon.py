@@ -88,7 +88,8 @@ def run(args) -> int:
                   f"{'model' if c == 'ideal' else 'bench'}: x = {r.x_k * 1e3:.2f} mm, "
                   f"v = {r.v_k:.2f} m/s, "
                   f"t_k = {r.t_k * 1e3:.1f} ms, "
-                  + (f"opening {r.t_seat * 1e3:.1f} ms" if r.caught else "catch failed"))
+                  + (f"opening {r.t_seat * 1e3:.1f} ms" if r.caught
+                     else "no catch simulated" if args.no_catch else "catch failed"))
     if plot is not None:
         print(f"figure: {plot}")
     return 0
