@@ -62,9 +62,20 @@ class Section:
         if "magnet" in self.depends_on and params["magnet.law"] == "table":
             relevant["magnet"] = dict(relevant["magnet"], table=params.digest())
         blob = json.dumps({"section": self.name, "settings": self.settings(quick),
-                           "params": relevant, "version": _version()}, sort_keys=True,
-                          default=str)
+                           "params": relevant, "version": _version(),
+                           "code": _code_digest(self.compute)}, sort_keys=True, default=str)
         return hashlib.sha256(blob.encode()).hexdigest()[:20]
+
+
+def _code_digest(func: Callable) -> str:
+    """Hash of the section's source: results computed by other code are stale."""
+    import inspect
+
+    try:
+        text = inspect.getsource(func)
+    except (OSError, TypeError):
+        return "unknown"
+    return hashlib.sha256(text.encode()).hexdigest()[:12]
 
 
 def _version() -> str:

@@ -196,10 +196,18 @@ def compute_bifurcation(params: Params, settings: dict) -> SectionOutput:
                             ["Imax (A)", "fold (N)", "Hopf (N)", "grazing III/IV (N)",
                              "target entry (N)", "regions"], rows))
     grazing = [r[3] for r in rows]
+    # across Imax only the III/IV boundary may move, and it falls as Imax rises
+    # (to within the 1e-5 N brackets of the located landmarks)
+    same_rest = all(abs(r[1] - rows[0][1]) < 1e-4 and abs(r[2] - rows[0][2]) < 1e-4
+                    for r in rows)
+    falls = all(a > b for a, b in zip(grazing, grazing[1:], strict=False))
+    names = [r.name for r in main.regions]
+    starts = [r.interval[0] for r in main.regions]
     out.numbers.update({"fold": lm["fold"].K, "hopf": lm["hopf"].K,
                         "grazing": lm["grazing"].K, "target_entry": lm["target_entry"].K,
-                        "iii_iv_moves": all(a > b for a, b in zip(grazing, grazing[1:],
-                                                                  strict=False))})
+                        "iii_iv_moves": same_rest and falls,
+                        "regions_in_order": names == ["I", "II", "III", "IV"]
+                        and starts == sorted(starts)})
     sliding = lm.get("sliding")
     out.paragraphs.append(
         "Forward sweeps start from rest and continue the state from gain to gain; backward "
@@ -319,7 +327,9 @@ _PAPER_ROWS = [
     ("t_k <= 100 ms needs K >= (N)", "17.6", "tune_kmin_18", 17.6, "abs:0.4", "± 0.4"),
     ("common gain range low end (N)", "<= 19", "tune_common_lo", 19.0, "max:19", "<= 19"),
     ("common gain range high end (N)", ">= 22", "tune_common_hi", 22.0, "min:22", ">= 22"),
-    ("III/IV boundary falls as Imax rises", "yes", "iii_iv_moves", True, "true", "true"),
+    ("regions I-IV in this order along K", "yes", "regions_in_order", True, "true", "true"),
+    ("other Imax: only the III/IV boundary moves, lower for larger Imax", "yes",
+     "iii_iv_moves", True, "true", "true"),
     ("friction ±20 %: spec still met (18 A)", "yes", "corners_ok_18A", True, "true", "true"),
     ("sensitivity, one parameter ±10 % (%)", "< 3", "sens_one_10", 3.0, "max:3", "< 3"),
     ("sensitivity, all together (%)", "< 6", "sens_all", 6.0, "max:6", "< 6"),
