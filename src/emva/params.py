@@ -236,11 +236,9 @@ class Params:
         stop = self["target.stop"]
         return self["target.x_open"] if stop == "open" else self["target.x_closed"]
 
-    def replace(self, overrides: Mapping[str, Any] | None = None, **kw: Any) -> Params:
+    def replace(self, overrides: Mapping[str, Any]) -> Params:
         """A new validated set with ``{"section.key": value}`` changed."""
-        changes = dict(overrides or {})
-        for k, v in kw.items():
-            changes[k.replace("__", ".")] = v
+        changes = dict(overrides)
         raw = {s: dict(v) for s, v in self.values.items()}
         for dotted, value in changes.items():
             section, _, key = dotted.partition(".")
@@ -508,10 +506,3 @@ def describe_schema() -> list[dict[str, Any]]:
                 "section_doc": _SECTION_DOCS[section],
             })
     return rows
-
-
-def replace_values(params: Params, **sections: Mapping[str, Any]) -> Params:
-    """``replace_values(p, friction={"Fc": 3})``: section-wise variant of replace."""
-    flat = {f"{s}.{k}": v for s, kv in sections.items() for k, v in kv.items()}
-    return params.replace(flat)
-
