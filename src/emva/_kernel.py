@@ -10,11 +10,15 @@ The contract, in numbered rules (the public wrapper is :mod:`emva.simulate`):
    dense output; a step never crosses a time event (kick-off boundaries,
    ``t_end``), it ends on it.
 3. After each accepted step every active event function is checked at the
-   step end (and, for the target ellipse, at three interior points); the
-   earliest root is located on the dense output by the Illinois method to
-   ``event_tol`` seconds, and the step is then *redone* to that instant so the
-   event state has the full 5th-order accuracy. Two sign changes of one
-   function inside one step are missed (a known blind spot; ``h_max`` bounds it).
+   step end (the common ones by a cheap screen first); the target ellipse is
+   also checked at three interior points, and an impact whose stop is passed
+   and re-crossed inside the step is bracketed by the turning point beyond
+   the stop. The earliest root is located on the dense output by the Illinois
+   method to ``event_tol`` seconds, and the step is then *redone* to that
+   instant so the event state has the full 5th-order accuracy (for an
+   impact, Newton steps on the redone step land it on the stop). Other double
+   sign changes inside one step are missed (a known blind spot; ``h_max``
+   bounds it).
 4. At ``v = 0`` the Filippov conditions decide: motion to ``+`` is possible
    when ``F+ > Fs`` and to ``-`` when ``F- < -Fs``, with ``F+-`` the spring,
    control and saturation evaluated on each side of ``v = 0``; otherwise the
