@@ -1,4 +1,4 @@
-"""Benchmark: the full brute-force bifurcation diagram (issue 8).
+"""Benchmark: the full brute-force bifurcation diagram.
 
 Forward and backward sweeps of the preset at ``Imax = 18`` A, ``K`` from 0 to
 30 N in steps of 0.05 N (2 x 601 = 1,202 runs), each run a 0.3 s transient

@@ -1,4 +1,4 @@
-"""Benchmark: cost of the digital loop relative to the ideal one (issue 6).
+"""Benchmark: cost of the digital loop relative to the ideal one.
 
 The same manoeuvre, the preset's key-on at ``K = 22`` N from rest at ``x0``
 with its kick-off, for a fixed ``T_END`` (no target, no catch, so both run

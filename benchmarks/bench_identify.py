@@ -1,4 +1,4 @@
-"""Benchmark: seconds per identification (issue 5).
+"""Benchmark: seconds per identification.
 
 Synthesises the judged round trip (every fitted friction parameter 30 % away
 from the preset: Fc and vs down, Fs and b up; 5 µm noise at 50 kHz, 50 ms

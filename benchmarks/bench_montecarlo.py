@@ -1,4 +1,4 @@
-"""Benchmark: Monte Carlo robustness of the key-on (issue: tuning and robustness).
+"""Benchmark: Monte Carlo robustness of the key-on.
 
 1,000 parameter sets with the four friction parameters uniform within ±20 %
 (the box of the paper's corner test), each key-on checked at 11 gains from

@@ -1,4 +1,4 @@
-"""Benchmark: compiled simulator against the plain scipy reference (issue 2).
+"""Benchmark: compiled simulator against the plain scipy reference.
 
 The same 0.5 s closed-loop run (preset ``dibernardo2012``, ``K = 22`` N, from
 rest at ``x0`` with the preset kick-off) by :func:`emva.simulate` and by

@@ -1,4 +1,4 @@
-"""``emva simulate``: JSON output, CSV samples, PNG figure, bad options (issue 2, item 5)."""
+"""``emva simulate``: JSON output, CSV samples, PNG figure, bad options."""
 
 from __future__ import annotations
 

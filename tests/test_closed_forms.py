@@ -1,4 +1,4 @@
-"""The simulator against closed-form solutions (issue 2, "How it is judged").
+"""The simulator against closed-form solutions.
 
 (a) Coulomb oscillator, (b) frictionless free oscillation, (c) viscous
 damping, (d) bouncing on a stop with restitution. All open loop (no control

@@ -1,4 +1,4 @@
-"""Identification round trips, statistics and result objects (issue 5)."""
+"""Identification round trips, statistics and result objects."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The key-on manoeuvre against the paper's numbers (issue: key-on controller)."""
+"""The key-on manoeuvre against the paper's numbers."""
 
 from __future__ import annotations
 

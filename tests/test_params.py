@@ -1,4 +1,4 @@
-"""Parameter files: parsing, validation, overrides (issue 2, item 2).
+"""Parameter files: parsing, validation, overrides.
 
 Every validation rule is checked through the API (:class:`ParameterError`
 naming the key) and through the command line (exit status 2, exactly one

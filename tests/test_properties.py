@@ -1,4 +1,4 @@
-"""Property-based tests over random valid parameter sets (issue 2).
+"""Property-based tests over random valid parameter sets.
 
 Every run must end with an ``ok`` status, never leave the stroke (samples,
 events, final state) and, without control input, never gain energy: the

@@ -1,4 +1,4 @@
-"""Sensitivity index (6), ranking, Figs. 3-4 and Sobol indices (issue 5)."""
+"""Sensitivity index (6), ranking, Figs. 3-4 and Sobol indices."""
 
 from __future__ import annotations
 
