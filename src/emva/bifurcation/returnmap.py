@@ -10,7 +10,7 @@ equilibrium set) or hits a stop (the section then misses the impacting
 orbit); :class:`ReturnPoint` says which.
 
 A cycle is a root of ``P(x) - x``, stable when ``|P'(x)| < 1``, and a fold
-of cycles is where ``P' = 1`` (model.md §5). Derivatives are central finite
+of cycles is where ``P' = 1``. Derivatives are central finite
 differences of the simulated map, which is accurate to about ``1e-12`` m
 with :data:`MAP_OPTIONS`.
 """
