@@ -3,8 +3,8 @@
 While the coil bounds do not bite, ``u = K sgn(v)`` makes the non-spring,
 non-viscous force a function of the velocity only, so the loop is the linear
 plant ``G(s) = s / (m s^2 + b s + k)`` (force to velocity) closed through the
-static nonlinearity ``f(v) = (K - Fc - (Fs - Fc) exp(-|v/vs|^delta)) sgn(v)``
-. One-harmonic balance ``G(jw) N(V) = 1`` for a velocity
+static nonlinearity ``f(v) = (K - Fc - (Fs - Fc) exp(-|v/vs|^delta)) sgn(v)``.
+One-harmonic balance ``G(jw) N(V) = 1`` for a velocity
 amplitude ``V`` gives the cycles: python-control's
 :func:`control.describing_function_response` finds the intersections of the
 Nyquist curve with ``-1/N`` (its negative-feedback convention takes ``-f``).
