@@ -44,6 +44,7 @@ def plot_keyon(result, path=None):
         a.grid(alpha=0.3)
     verdict = "meets the specification" if result.spec_ok else "fails: " + "; ".join(
         result.spec_failures)
-    fig.suptitle(f"key-on, K = {result.K:g} N, Imax = {result.imax:g} A, {result.law} law: "
-                 f"{verdict}")
+    chain = "virtual bench, " if hasattr(result, "sample_period") else ""
+    fig.suptitle(f"key-on ({chain}{result.law} law), K = {result.K:g} N, "
+                 f"Imax = {result.imax:g} A: {verdict}")
     return save_figure(fig, path)
