@@ -42,6 +42,27 @@ def _run_section(name: str, params: Params, quick: bool, fig_dir: str) -> Sectio
     return out
 
 
+def _warm_up(kernel: str) -> float:
+    """Compile (or load from the cache) one simulator kernel; returns seconds.
+
+    Done first, one kernel per worker, so that the two compilations of a
+    fresh install run side by side instead of inside the sections.
+    """
+    t0 = time.perf_counter()
+    from ..params import load_params
+
+    params = load_params()
+    if kernel == "digital":
+        from ..digital import simulate_digital
+
+        simulate_digital(params, t_end=1e-3)
+    else:
+        from ..simulate import simulate
+
+        simulate(params, t_end=1e-3)
+    return time.perf_counter() - t0
+
+
 def _stderr_progress(message: str) -> None:
     print(message, file=sys.stderr, flush=True)
 
@@ -91,6 +112,10 @@ def build_report(
                 say(f"[{n_done}/{len(todo)}]    {s.title} ({time.perf_counter() - t0:.1f} s)")
         else:
             with ProcessPoolExecutor(max_workers=workers) as pool:
+                kernels = ["ideal"] + (["digital"] if any(s.name == "bench" for s in todo)
+                                       else [])
+                warm = list(pool.map(_warm_up, kernels))
+                say(f"simulators ready ({max(warm):.1f} s)")
                 futures = {pool.submit(_run_section, s.name, params, quick, str(fig_dir)): s
                            for s in todo}
                 for fut in as_completed(futures):
