@@ -18,7 +18,7 @@ import numpy as np
 
 from .control import Catch, KeyOnLaw
 from .errors import ParameterError
-from .magnet import coil_currents, force_law_from_params
+from .magnet import coil_currents
 from .params import Params
 from .simulate import Plant, SimulationOptions, Trajectory, simulate
 from .target import TargetRegion
@@ -129,6 +129,7 @@ def keyon(
     t_max = params["target.t_max"]
     t_end = 2.0 * t_max + 0.05 if t_end is None else t_end
     catch_obj = replace(Catch.from_params(params), stop=target) if catch else None
+    plant = plant or Plant.from_params(params)
     traj = simulate(params, control, x_init=params.x0, v_init=0.0, t_end=t_end,
                     t_eval=samples, target=region, stop_at_target=not catch, catch=catch_obj,
                     options=options, plant=plant)
@@ -140,7 +141,7 @@ def keyon(
 
     # coil currents of the key-on phase by force-to-current inversion
     phase = traj.t <= t_k if reached else np.ones(traj.t.size, dtype=bool)
-    split = coil_currents(force_law_from_params(params), traj.u[phase], traj.x[phase],
+    split = coil_currents(plant.law, traj.u[phase], traj.x[phase],
                           params["plant.xM"], imax)
     i_up = float(split.i_upper.max(initial=0.0))
     i_lo = float(split.i_lower.max(initial=0.0))

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import csv
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -17,7 +17,7 @@ import numpy as np
 from . import _kernel as K
 from .control import Catch, KeyOnLaw
 from .errors import ParameterError
-from .magnet import GapCurve, force_law_from_params
+from .magnet import ForceLaw, GapCurve, force_law_from_params
 from .params import Params
 from .target import TargetRegion
 
@@ -46,19 +46,9 @@ class SimulationOptions:
     zeno_v: float = 1e-6
     stop_when_held: bool = True
 
-    def pack(self) -> np.ndarray:
-        o = np.zeros(K.O_SIZE)
-        o[K.O_RTOL] = self.rtol
-        o[K.O_ATOL_X] = self.atol_x
-        o[K.O_ATOL_V] = self.atol_v
-        o[K.O_HMAX] = self.h_max
-        o[K.O_H0] = self.h0
-        o[K.O_MAX_STEPS] = self.max_steps
-        o[K.O_MAX_EVENTS] = self.max_events
-        o[K.O_EVENT_TOL] = self.event_tol
-        o[K.O_ZENO_V] = self.zeno_v
-        o[K.O_STOP_WHEN_HELD] = 1.0 if self.stop_when_held else 0.0
-        return o
+    def pack(self, fields: tuple[str, ...] = K.OPTION_FIELDS) -> np.ndarray:
+        """The options as the kernel's array, one slot per field name."""
+        return np.array([float(getattr(self, name)) for name in fields])
 
 
 @dataclass(frozen=True)
@@ -68,6 +58,7 @@ class Plant:
     params: Params
     P: np.ndarray
     bound: np.ndarray  # F(Imax, g)
+    law: ForceLaw  # built once: a tabulated map is read and fitted here only
 
     @classmethod
     def from_params(cls, params: Params) -> Plant:
@@ -85,15 +76,14 @@ class Plant:
         p[K.P_R] = params["impact.r"]
         p[K.P_XM] = params["plant.xM"]
         law = force_law_from_params(params)
-        g_range = (params["plant.xM"] - params["plant.x_max"], params["plant.x_max"])
-        bound = law.gap_curve(params["magnet.Imax"], g_range).data
-        return cls(params, p, bound)
+        plant = cls(params, p, np.zeros(0), law)
+        return replace(plant, bound=plant.gap_curve(params["magnet.Imax"]).data)
 
     def gap_curve(self, current: float) -> GapCurve:
-        law = force_law_from_params(self.params)
+        """Force of one magnet at ``current`` against its gap, over the stroke."""
         g_range = (self.params["plant.xM"] - self.params["plant.x_max"],
                    self.params["plant.x_max"])
-        return law.gap_curve(current, g_range)
+        return self.law.gap_curve(current, g_range)
 
     def force_bounds(self, x) -> tuple[np.ndarray, np.ndarray]:
         """``(lower, upper)`` bounds of the net force at ``x`` (eq. (2))."""
