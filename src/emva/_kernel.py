@@ -57,6 +57,10 @@ T_SIZE = 5
 (O_RTOL, O_ATOL_X, O_ATOL_V, O_HMAX, O_H0, O_MAX_STEPS, O_MAX_EVENTS, O_EVENT_TOL,
  O_ZENO_V, O_STOP_WHEN_HELD) = range(10)
 O_SIZE = 10
+# the SimulationOptions field behind each slot, in order
+OPTION_FIELDS = ("rtol", "atol_x", "atol_v", "h_max", "h0", "max_steps", "max_events",
+                 "event_tol", "zeno_v", "stop_when_held")
+assert len(OPTION_FIELDS) == O_SIZE
 
 # info array written by the kernel
 (I_NEVENTS, I_NSTEPS, I_NREJECT, I_NRHS, I_T, I_X, I_V, I_TK, I_XK, I_VK,

@@ -139,6 +139,10 @@ C_SIZE = 14
 (O_RTOL, O_ATOL_X, O_ATOL_V, O_ATOL_I, O_HMAX, O_H0, O_MAX_STEPS, O_EVENT_TOL, O_ZENO_V,
  O_STOP_WHEN_HELD) = range(10)
 O_SIZE = 10
+# the DigitalOptions field behind each slot, in order
+OPTION_FIELDS = ("rtol", "atol_x", "atol_v", "atol_i", "h_max", "h0", "max_steps", "event_tol",
+                 "zeno_v", "stop_when_held")
+assert len(OPTION_FIELDS) == O_SIZE
 
 # state carried between calls
 (X_T, X_X, X_V, X_IU, X_IL, X_Z, X_S, X_ONSTOP, X_MU, X_ML, X_IREF_U, X_IREF_L, X_PHASE,

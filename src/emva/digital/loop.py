@@ -42,19 +42,8 @@ class DigitalOptions(SimulationOptions):
     rtol: float = 1e-9
     atol_i: float = 1e-8
 
-    def pack(self) -> np.ndarray:
-        o = np.zeros(DK.O_SIZE)
-        o[DK.O_RTOL] = self.rtol
-        o[DK.O_ATOL_X] = self.atol_x
-        o[DK.O_ATOL_V] = self.atol_v
-        o[DK.O_ATOL_I] = self.atol_i
-        o[DK.O_HMAX] = self.h_max
-        o[DK.O_H0] = self.h0
-        o[DK.O_MAX_STEPS] = self.max_steps
-        o[DK.O_EVENT_TOL] = self.event_tol
-        o[DK.O_ZENO_V] = self.zeno_v
-        o[DK.O_STOP_WHEN_HELD] = 1.0 if self.stop_when_held else 0.0
-        return o
+    def pack(self, fields: tuple[str, ...] = DK.OPTION_FIELDS) -> np.ndarray:
+        return super().pack(fields)
 
 
 class DigitalEventLog(EventLog):
