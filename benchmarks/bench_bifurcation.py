@@ -4,7 +4,7 @@ Forward and backward sweeps of the preset at ``Imax = 18`` A, ``K`` from 0 to
 30 N in steps of 0.05 N (2 x 601 = 1,202 runs), each run a 0.3 s transient
 plus the window for 40 Poincaré points (:class:`emva.bifurcation.SweepOptions`
 defaults), compiled simulator, chains on the local cores
-(:class:`emva.bifurcation.LocalRunner`). Reported: the wall time of the whole
+(:class:`emva.runner.LocalRunner`). Reported: the wall time of the whole
 diagram (median of ``--repeats``), the same serially, and the compile/cache-load
 time of the first call (excluded from both).
 
@@ -36,9 +36,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from reference_sim import simulate_reference  # noqa: E402
 
 import emva  # noqa: E402
-from emva.bifurcation import LocalRunner, SerialRunner, SweepOptions, sweep  # noqa: E402
+from emva.bifurcation import SweepOptions, sweep  # noqa: E402
 from emva.bifurcation._model import gain_law  # noqa: E402
 from emva.bifurcation.equilibria import equilibrium_set  # noqa: E402
+from emva.runner import LocalRunner, SerialRunner  # noqa: E402
 
 GOAL_SECONDS = 5.0
 X_TOL = 1e-7

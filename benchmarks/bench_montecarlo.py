@@ -20,6 +20,7 @@ import numpy as np
 
 import emva
 from emva.robustness import Distribution, friction_corners, monte_carlo
+from emva.runner import make_runner
 
 
 def main() -> int:
@@ -32,9 +33,10 @@ def main() -> int:
     dists = [Distribution(k, "uniform", 0.8 * params[k], 1.2 * params[k])
              for k in ("friction.Fc", "friction.Fs", "friction.vs", "friction.b")]
     gains = np.arange(16.0, 26.01, 1.0)
-    monte_carlo(params, dists, [22.0], samples=2, seed=0, workers=1)  # compile / load cache
+    monte_carlo(params, dists, [22.0], samples=2, seed=0)  # compile / load cache
     t0 = time.perf_counter()
-    mc = monte_carlo(params, dists, gains, samples=args.samples, seed=0, workers=args.workers)
+    with make_runner(args.workers) as runner:
+        mc = monte_carlo(params, dists, gains, samples=args.samples, seed=0, runner=runner)
     wall = time.perf_counter() - t0
     corners = friction_corners(params, 22.0, samples=2)
     p22 = float(mc.probability[list(gains).index(22.0)])

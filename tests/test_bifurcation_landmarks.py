@@ -8,12 +8,12 @@ import pytest
 
 from emva import load_params
 from emva.bifurcation import (
-    LocalRunner,
     OrbitOptions,
     analyse_orbits,
     bifurcation_analysis,
     equilibrium_set,
 )
+from emva.runner import LocalRunner
 
 FS = 13.9
 

@@ -11,6 +11,7 @@ import pytest
 import emva
 from emva.cli import main
 from emva.keyon import keyon, keyon_many, natural_rise_time
+from emva.runner import LocalRunner
 
 
 @pytest.fixture(scope="module")
@@ -125,8 +126,9 @@ def test_energy_law_never_exceeds_target_energy(params):
 
 def test_keyon_many_parallel_equals_serial(params):
     gains = [16.0, 18.0, 22.0]
-    par = keyon_many(params, gains, workers=2, catch=False, samples=2)
-    ser = keyon_many(params, gains, workers=1, catch=False, samples=2)
+    with LocalRunner(2) as runner:
+        par = keyon_many(params, gains, runner=runner, catch=False, samples=2)
+    ser = keyon_many(params, gains, catch=False, samples=2)
     for a, b in zip(par, ser, strict=True):
         assert a.reached == b.reached
         if a.reached:

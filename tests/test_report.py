@@ -78,22 +78,19 @@ def test_model_determined_rows_pass(quick_report):
 def test_editing_friction_recomputes_only_what_depends_on_it(tmp_path):
     params = emva.load_params()
     subset = ["model", "magnet", "keyon"]
-    first = build_report(params, tmp_path, quick=True, progress=None, sections=subset,
-                         workers=1)
+    first = build_report(params, tmp_path, quick=True, progress=None, sections=subset)
     assert sorted(first.computed) == sorted(subset)
-    again = build_report(params, tmp_path, quick=True, progress=None, sections=subset,
-                         workers=1)
+    again = build_report(params, tmp_path, quick=True, progress=None, sections=subset)
     assert again.computed == [] and sorted(again.reused) == sorted(subset)
     edited = build_report(params.replace({"friction.Fc": 4.2}), tmp_path, quick=True,
-                          progress=None, sections=subset, workers=1)
+                          progress=None, sections=subset)
     assert sorted(edited.computed) == ["keyon", "model"]
     assert edited.reused == ["magnet"]
 
 
 def test_a_users_valve_gets_no_paper_column(tmp_path):
     params = emva.load_params().replace({"friction.Fc": 4.2})
-    result = build_report(params, tmp_path, quick=True, progress=None, sections=["model"],
-                          workers=1)
+    result = build_report(params, tmp_path, quick=True, progress=None, sections=["model"])
     assert result.comparison.columns == ["quantity", "this valve"]
 
 

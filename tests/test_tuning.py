@@ -10,6 +10,7 @@ import pytest
 import emva
 from emva.cli import main
 from emva.robustness import friction_corners, load_distributions, monte_carlo
+from emva.runner import LocalRunner, make_runner
 from emva.tuning import ImpactLimit, attractor_impact_speed, tune
 
 UNIFORM_20 = """
@@ -36,7 +37,8 @@ def params() -> emva.Params:
 
 @pytest.fixture(scope="module")
 def table_iv(params):
-    return tune(params, (12.0, 14.0, 16.0, 18.0), workers=2)
+    with LocalRunner(2) as runner:
+        return tune(params, (12.0, 14.0, 16.0, 18.0), runner=runner)
 
 
 def test_interval_at_18A_starts_at_paper_value(table_iv):
@@ -92,9 +94,11 @@ def test_monte_carlo_agrees_with_corners_and_is_seeded(params, tmp_path):
     f.write_text(UNIFORM_20)
     dists, settings = load_distributions(f, params)
     assert settings["seed"] == 7 and len(dists) == 4
-    a = monte_carlo(params, dists, [16.0, 22.0], samples=60, seed=7, workers=1)
-    b = monte_carlo(params, dists, [16.0, 22.0], samples=60, seed=7, workers=2, chunk=20)
-    c = monte_carlo(params, dists, [16.0, 22.0], samples=60, seed=8, workers=1)
+    a = monte_carlo(params, dists, [16.0, 22.0], samples=60, seed=7)
+    with LocalRunner(2) as runner:
+        b = monte_carlo(params, dists, [16.0, 22.0], samples=60, seed=7, runner=runner,
+                        chunk=20)
+    c = monte_carlo(params, dists, [16.0, 22.0], samples=60, seed=8)
     np.testing.assert_array_equal(a.ok, b.ok)
     np.testing.assert_array_equal(a.t_k, b.t_k)
     assert not np.array_equal(a.samples["friction.Fc"], c.samples["friction.Fc"])
@@ -110,11 +114,12 @@ def test_monte_carlo_on_dask_gives_the_same_numbers(params, tmp_path):
     f = tmp_path / "d.toml"
     f.write_text(UNIFORM_20)
     dists, _ = load_distributions(f, params)
-    local = monte_carlo(params, dists, [20.0], samples=20, seed=1, workers=1, chunk=10)
+    local = monte_carlo(params, dists, [20.0], samples=20, seed=1, chunk=10)
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
-                                  dashboard_address=None) as cluster:
+                                  dashboard_address=None) as cluster, \
+            make_runner(scheduler=cluster.scheduler_address) as runner:
         remote = monte_carlo(params, dists, [20.0], samples=20, seed=1, chunk=10,
-                             scheduler=cluster.scheduler_address)
+                             runner=runner)
     np.testing.assert_array_equal(local.ok, remote.ok)
     np.testing.assert_array_equal(local.t_k, remote.t_k)
 
@@ -150,7 +155,7 @@ def test_tune_cli_json(capsys):
 
 
 def test_tune_plot_and_table(tmp_path, params):
-    result = tune(params, (18.0,), k_range=(16.0, 26.0), dk=1.0, tol=0.05, workers=1)
+    result = tune(params, (18.0,), k_range=(16.0, 26.0), dk=1.0, tol=0.05)
     result.plot(tmp_path / "t.png")
     result.to_csv(tmp_path / "t.csv")
     assert (tmp_path / "t.png").stat().st_size > 10_000

@@ -44,9 +44,15 @@ _EXPORTS: dict[str, tuple[str, ...]] = {
     ".params": (
         "Params", "available_presets", "load_params",
     ),
+    ".progress": (
+        "Progress",
+    ),
     ".robustness": (
         "CornerResult", "MonteCarloResult", "friction_corners", "load_distributions",
         "monte_carlo",
+    ),
+    ".runner": (
+        "Runner", "make_runner",
     ),
     ".sensitivity": (
         "SensitivityResult", "sensitivity_analysis", "sensitivity_index",

@@ -4,14 +4,13 @@
 (released by the kick-off), locates the key-on time ``t_k`` (first entry
 into ``Omega``) as an event, checks the specification (8) and, unless
 asked not to, simulates the catch until the armature is held on the stop.
-:func:`keyon_many` does the same for several gains in parallel.
+:func:`keyon_many` does the same for several gains, as tasks of a runner.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -20,6 +19,7 @@ from .control import Catch, KeyOnLaw
 from .errors import ParameterError
 from .magnet import coil_currents
 from .params import Params
+from .runner import Runner, serial
 from .simulate import Plant, SimulationOptions, Trajectory, simulate
 from .target import TargetRegion
 
@@ -184,15 +184,13 @@ def _keyon_job(args: tuple) -> KeyOnResult:
     return keyon(params, K, **kw)
 
 
-def keyon_many(params: Params, gains: Sequence[float], *, workers: int | None = None,
+def keyon_many(params: Params, gains: Sequence[float], *, runner: Runner | None = None,
                **kw) -> list[KeyOnResult]:
-    """:func:`keyon` for each gain; several gains run in parallel processes."""
+    """:func:`keyon` for each gain, the gains as tasks of ``runner`` (default:
+    here, one after the other)."""
     gains = [float(k) for k in gains]
     for k in gains:
         _check_inputs(params, k, kw.get("target") or params["target.stop"],
                       kw.get("law") or params["control.law"])
     jobs = [(params, k, kw) for k in gains]
-    if workers == 1 or len(jobs) == 1:
-        return [_keyon_job(j) for j in jobs]
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        return list(pool.map(_keyon_job, jobs))
+    return serial(runner).map(_keyon_job, jobs, stage="key-on")

@@ -6,9 +6,9 @@
 * :func:`monte_carlo` -- distributions over any parameters, declared in a
   TOML file (:func:`load_distributions`), seeded; the probability of meeting
   the specification against the gain with a Wilson 95 % band, and the gain
-  that maximises it. Samples run on local processes, or on a
-  dask.distributed cluster given its scheduler address; the samples are
-  drawn in the caller from the seed, so both give the same numbers.
+  that maximises it. Chunks of samples are tasks of a runner (local
+  processes or a dask.distributed cluster); the samples are drawn in the
+  caller from the seed, so every runner gives the same numbers.
 """
 
 from __future__ import annotations
@@ -18,7 +18,6 @@ import itertools
 import math
 import tomllib
 from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -27,7 +26,9 @@ import numpy as np
 from .errors import DataFileError, ParameterError
 from .keyon import KeyOnResult, keyon
 from .params import SCHEMA, Params
+from .runner import Runner, serial
 from .simulate import Plant
+from .store import Chunk, ChunkStore
 
 __all__ = [
     "CornerCase", "CornerResult", "Distribution", "MonteCarloResult", "friction_corners",
@@ -87,9 +88,16 @@ def _write_rows(path: str | Path, rows: list[dict]) -> None:
         w.writerows(rows)
 
 
+def _corner_task(args: tuple) -> KeyOnResult:
+    p, K, samples = args
+    return keyon(p, K, catch=False, samples=samples, t_end=1.5 * p["target.t_max"])
+
+
 def friction_corners(params: Params, K: float = 22.0, *, imax: float | None = None,
-                     rel: float = 0.2, samples: int = 4001) -> CornerResult:
-    """The paper's robustness test at gain ``K`` (Fig. 14)."""
+                     rel: float = 0.2, samples: int = 4001,
+                     runner: Runner | None = None) -> CornerResult:
+    """The paper's robustness test at gain ``K`` (Fig. 14); the 17 key-on
+    runs are tasks of ``runner`` (default: here)."""
     if not (0 < rel < 1):
         raise ParameterError(f"--range {rel:g}: expected a fraction in (0, 1)")
     if imax is not None:
@@ -105,8 +113,11 @@ def friction_corners(params: Params, K: float = 22.0, *, imax: float | None = No
             # Fs would fall below Fc: static friction cannot be below sliding
             p = params.replace({**{k: params[k] * f for k, f in scale.items()},
                                 "friction.Fs": params["friction.Fc"] * scale["friction.Fc"]})
-        r = keyon(p, K, catch=False, samples=samples, t_end=1.5 * p["target.t_max"])
-        cases.append(CornerCase(label, scale, p, r))
+        cases.append((label, scale, p))
+    runs = serial(runner).map(_corner_task, [(p, float(K), samples) for _, _, p in cases],
+                              stage="corners")
+    cases = [CornerCase(label, scale, p, r) for (label, scale, p), r in zip(cases, runs,
+                                                                             strict=True)]
     return CornerResult(K=float(K), imax=params["magnet.Imax"], rel=rel, cases=cases)
 
 
@@ -246,6 +257,8 @@ class MonteCarloResult:
     def to_dict(self) -> dict:
         lo, hi = self.band
         return {"seed": self.seed, "samples": int(self.ok.shape[0]), "rejected": self.rejected,
+                "computed": self.settings.get("computed", int(self.ok.shape[0])),
+                "resumed": self.settings.get("resumed", 0),
                 "best_gain": self.best_gain,
                 "gains": [{"K": float(k), "p": float(p), "lo": float(a), "hi": float(b)}
                           for k, p, a, b in zip(self.gains, self.probability, lo, hi,
@@ -296,6 +309,31 @@ def _run_chunk(args: tuple) -> tuple[np.ndarray, np.ndarray]:
     return ok, tk
 
 
+def _run_key(params: Params, dists: list[Distribution], gains: np.ndarray, samples: int,
+             seed: int, target: str, chunk: int) -> dict:
+    """The inputs that define a Monte Carlo run (a resumed run must match)."""
+    return {"kind": "monte_carlo", "params": params.digest(), "seed": int(seed),
+            "samples": int(samples), "chunk": int(chunk), "target": target,
+            "gains": [float(k) for k in gains],
+            "distributions": [[d.key, d.kind, d.a, d.b] for d in dists]}
+
+
+def _chunk_rows(first: int, ok: np.ndarray, tk: np.ndarray, gains: np.ndarray,
+                values: dict[str, np.ndarray]) -> Chunk:
+    """One chunk as tidy rows: sample, K, spec_ok, t_k and the drawn values."""
+    n, m = ok.shape
+    sample = np.repeat(np.arange(first, first + n), m)
+    cols = {"sample": sample, "K": np.tile(gains, n), "spec_ok": ok.ravel(),
+            "t_k": tk.ravel()}
+    cols.update({k: v[sample] for k, v in values.items()})
+    return Chunk(cols)
+
+
+def _chunk_arrays(c: Chunk, m: int) -> tuple[np.ndarray, np.ndarray]:
+    return (np.asarray(c.columns["spec_ok"], dtype=bool).reshape(-1, m),
+            np.asarray(c.columns["t_k"], dtype=float).reshape(-1, m))
+
+
 def monte_carlo(
     params: Params,
     dists: list[Distribution],
@@ -304,39 +342,48 @@ def monte_carlo(
     samples: int = 1000,
     seed: int = 0,
     target: str | None = None,
-    workers: int | None = None,
-    scheduler: str | None = None,
+    runner: Runner | None = None,
     chunk: int = 50,
-    progress=None,
+    store: str | Path | None = None,
 ) -> MonteCarloResult:
-    """Probability of meeting the spec against ``K`` over random parameter sets."""
+    """Probability of meeting the spec against ``K`` over random parameter sets.
+
+    The samples run in chunks of ``chunk``, each a task of ``runner``
+    (default: here). With ``store`` (a ``.parquet`` path) every finished
+    chunk is kept as it completes, and a run with the same inputs (parameter
+    set, distributions, gains, samples, seed, chunk) continues from the
+    chunks already there instead of computing them again; the file ends as
+    one tidy table (sample, K, spec_ok, t_k and the drawn values).
+    """
     if samples < 1:
-        raise ParameterError(f"--samples {samples}: expected at least 1")
+        raise ParameterError(f"samples = {samples}: expected at least 1")
+    if chunk < 1:
+        raise ParameterError(f"chunk = {chunk}: expected at least 1")
     gains = np.asarray([float(k) for k in gains])
     target = target or params["target.stop"]
     sets, values, rejected = _draw(params, dists, samples, seed)
-    jobs = [(sets[i:i + chunk], gains, target) for i in range(0, samples, chunk)]
-    results: list[tuple[np.ndarray, np.ndarray]]
-    if scheduler is not None:
-        from dask.distributed import Client
-
-        with Client(scheduler) as client:
-            futures = client.map(_run_chunk, jobs, pure=False)
-            results = client.gather(futures)
-    elif workers == 1 or len(jobs) == 1:
-        results = []
-        for n, j in enumerate(jobs):
-            results.append(_run_chunk(j))
-            if progress:
-                progress(n + 1, len(jobs))
-    else:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            results = []
-            for n, r in enumerate(pool.map(_run_chunk, jobs)):
-                results.append(r)
-                if progress:
-                    progress(n + 1, len(jobs))
-    ok = np.concatenate([r[0] for r in results])
-    tk = np.concatenate([r[1] for r in results])
+    starts = list(range(0, samples, chunk))
+    names = [f"samples-{i:07d}" for i in starts]
+    kept = None
+    done: dict[str, Chunk] = {}
+    if store is not None:
+        kept = ChunkStore(store, _run_key(params, dists, gains, samples, seed, target, chunk))
+        done = kept.load()
+    todo = [j for j, n in enumerate(names) if n not in done]
+    jobs = [(sets[starts[j]:starts[j] + chunk], gains, target) for j in todo]
+    for k, (ok, tk) in serial(runner).completed(_run_chunk, jobs, stage="monte carlo"):
+        j = todo[k]
+        done[names[j]] = c = _chunk_rows(starts[j], ok, tk, gains, values)
+        if kept is not None:
+            kept.save(names[j], c)
+    if kept is not None:
+        kept.finish(names)
+    computed = sum(len(j[0]) for j in jobs)
+    arrays = [_chunk_arrays(done[n], gains.size) for n in names]
+    ok = np.concatenate([a[0] for a in arrays])
+    tk = np.concatenate([a[1] for a in arrays])
     return MonteCarloResult(gains=gains, ok=ok, t_k=tk, samples=values, seed=seed,
-                            rejected=rejected, settings={"target": target})
+                            rejected=rejected,
+                            settings={"target": target, "chunk": chunk,
+                                      "computed": computed, "resumed": samples - computed,
+                                      "notice": kept.notice if kept is not None else None})

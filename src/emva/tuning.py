@@ -20,7 +20,6 @@ from __future__ import annotations
 import csv
 import math
 from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -30,6 +29,7 @@ from .control import KeyOnLaw
 from .errors import ParameterError
 from .keyon import keyon
 from .params import Params
+from .runner import Runner, serial
 from .simulate import Plant, simulate
 
 __all__ = ["GainInterval", "ImpactLimit", "TuningResult", "attractor_impact_speed", "tune"]
@@ -152,42 +152,35 @@ def _bisect(pred, lo: float, hi: float, tol: float) -> tuple[float, float]:
     return lo, hi
 
 
-def _interval_for(args: tuple) -> tuple[GainInterval, np.ndarray, np.ndarray]:
-    params, imax, grid, target, limit, tol = args
-    p = params.replace({"magnet.Imax": float(imax)})
+def _scan_task(args: tuple) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Specification, t_k and attractor impact speed at each gain of a chunk."""
+    p, gains, target, limit = args
     plant = Plant.from_params(p)
-    v_lim = limit.speed_limit(p)
-    spec = np.zeros(grid.size, dtype=bool)
-    tk = np.full(grid.size, np.nan)
-    speed = np.zeros(grid.size)
-    for j, K in enumerate(grid):
+    spec = np.zeros(gains.size, dtype=bool)
+    tk = np.full(gains.size, np.nan)
+    speed = np.zeros(gains.size)
+    for j, K in enumerate(gains):
         spec[j], tk[j] = _meets_spec(p, float(K), target, plant)
         speed[j] = attractor_impact_speed(p, float(K), limit, plant)
-    ok = spec & (speed <= v_lim)
-    nan2 = (math.nan, math.nan)
-    if not ok.any():
-        return GainInterval(imax, math.nan, math.nan, "specification", nan2, nan2), tk, speed
-    first = int(np.argmax(ok))
-    last = int(ok.size - 1 - np.argmax(ok[::-1]))
+    return spec, tk, speed
+
+
+def _bisect_task(args: tuple) -> tuple[float, float, float]:
+    """One interval end shrunk to ``tol``; with the impact speed just above it."""
+    p, lo, hi, target, limit, tol = args
+    plant = Plant.from_params(p)
+    v_lim = limit.speed_limit(p)
 
     def admissible(K: float) -> bool:
         good, _ = _meets_spec(p, K, target, plant)
         return good and attractor_impact_speed(p, K, limit, plant) <= v_lim
 
-    if first == 0:
-        k_min, b_min = float(grid[0]), (float(grid[0]), float(grid[0]))
-    else:
-        b_min = _bisect(admissible, float(grid[first - 1]), float(grid[first]), tol)
-        k_min = b_min[1]
-    if last == grid.size - 1:
-        k_max, b_max, why = float(grid[-1]), (float(grid[-1]), float(grid[-1])), "search_range"
-    else:
-        b_max = _bisect(admissible, float(grid[last]), float(grid[last + 1]), tol)
-        k_max = b_max[0]
-        above = b_max[1]
-        why = ("impact_energy" if attractor_impact_speed(p, above, limit, plant) > v_lim
-               else "specification")
-    return GainInterval(float(imax), k_min, k_max, why, b_min, b_max), tk, speed
+    lo, hi = _bisect(admissible, lo, hi, tol)
+    return lo, hi, attractor_impact_speed(p, hi, limit, plant)
+
+
+#: gains per scan task (a few tens of milliseconds of work each)
+_SCAN_CHUNK = 8
 
 
 def tune(
@@ -200,9 +193,13 @@ def tune(
     dk: float = 0.5,
     tol: float = 0.01,
     limit: ImpactLimit = ImpactLimit(),
-    workers: int | None = None,
+    runner: Runner | None = None,
 ) -> TuningResult:
-    """Admissible gain interval for each ``Imax`` and their intersection."""
+    """Admissible gain interval for each ``Imax`` and their intersection.
+
+    Two stages of ``runner`` (default: here): the ``scan`` of the grid and the
+    ``bisection`` of each interval end.
+    """
     target = target or params["target.stop"]
     if t_max is not None:
         params = params.replace({"target.t_max": float(t_max)})
@@ -212,12 +209,49 @@ def tune(
         if not (math.isfinite(i) and i > 0):
             raise ParameterError(f"--imax {i:g}: expected currents > 0 A")
     grid = np.arange(k_range[0], k_range[1] + 0.5 * dk, dk)
-    jobs = [(params, float(i), grid, target, limit, tol) for i in imax]
-    if workers == 1 or len(jobs) == 1:
-        out = [_interval_for(j) for j in jobs]
-    else:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            out = list(pool.map(_interval_for, jobs))
+    runner = serial(runner)
+    per_imax = [params.replace({"magnet.Imax": float(i)}) for i in imax]
+    scan_jobs = [(ip, p, grid[j:j + _SCAN_CHUNK], target, limit)
+                 for ip, p in enumerate(per_imax) for j in range(0, grid.size, _SCAN_CHUNK)]
+    scanned = runner.map(_scan_task, [j[1:] for j in scan_jobs], stage="scan")
+    spec, tk, speed = ([np.concatenate([r[n] for r, j in zip(scanned, scan_jobs, strict=True)
+                                        if j[0] == ip]) for ip in range(len(per_imax))]
+                       for n in range(3))
+    ok = [spec[ip] & (speed[ip] <= limit.speed_limit(p)) for ip, p in enumerate(per_imax)]
+    ends = []  # (imax index, which end, lo, hi)
+    for ip, good in enumerate(ok):
+        if not good.any():
+            continue
+        first = int(np.argmax(good))
+        last = int(good.size - 1 - np.argmax(good[::-1]))
+        if first > 0:
+            ends.append((ip, "min", float(grid[first - 1]), float(grid[first])))
+        if last < grid.size - 1:
+            ends.append((ip, "max", float(grid[last]), float(grid[last + 1])))
+    bisected = runner.map(_bisect_task, [(per_imax[ip], lo, hi, target, limit, tol)
+                                         for ip, _, lo, hi in ends], stage="bisection")
+    found = {(e[0], e[1]): r for e, r in zip(ends, bisected, strict=True)}
+    out = []
+    nan2 = (math.nan, math.nan)
+    for ip, (i, p) in enumerate(zip(imax, per_imax, strict=True)):
+        if not ok[ip].any():
+            interval = GainInterval(float(i), math.nan, math.nan, "specification", nan2, nan2)
+        else:
+            g0, g1 = float(grid[0]), float(grid[-1])
+            if (ip, "min") in found:
+                lo, hi, _ = found[(ip, "min")]
+                k_min, b_min = hi, (lo, hi)
+            else:
+                k_min, b_min = g0, (g0, g0)
+            if (ip, "max") in found:
+                lo, hi, above_speed = found[(ip, "max")]
+                k_max, b_max = lo, (lo, hi)
+                why = ("impact_energy" if above_speed > limit.speed_limit(p)
+                       else "specification")
+            else:
+                k_max, b_max, why = g1, (g1, g1), "search_range"
+            interval = GainInterval(float(i), k_min, k_max, why, b_min, b_max)
+        out.append((interval, tk[ip], speed[ip]))
     intervals = [o[0] for o in out]
     good = [i for i in intervals if not i.empty]
     common = None

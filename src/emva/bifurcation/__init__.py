@@ -12,8 +12,8 @@
 * all of it per current limit: :func:`bifurcation_analysis`;
 * phase portraits: :func:`phase_portraits`.
 
-Tasks run through a runner (:func:`make_runner`): local processes by default,
-dask.distributed with a scheduler address.
+Tasks run through a runner (:func:`emva.runner.make_runner`): here by
+default, on local processes or on dask.distributed.
 """
 
 from .continuation import BranchEnd, ContinuationOptions, CycleBranch, continue_cycles
@@ -28,7 +28,6 @@ from .describing import (
 from .equilibria import EquilibriumCheck, EquilibriumSet, check_equilibrium_set, equilibrium_set
 from .landmarks import Landmark, Region
 from .orbits import OrbitAnalysis, OrbitOptions, analyse_orbits
-from .parallel import DaskRunner, LocalRunner, SerialRunner, make_runner
 from .portrait import PhasePortrait, PortraitOrbit, phase_portraits
 from .returnmap import Crossing, ReturnMap, ReturnPoint
 from .separatrix import Separatrix, edge_orbit
@@ -38,12 +37,12 @@ from .table import PoincareTable
 
 __all__ = [
     "BifurcationDiagram", "BifurcationStudy", "BranchEnd", "ChainResult", "ContinuationOptions",
-    "Crossing", "Cycle", "CycleBranch", "CycleNotFound", "DaskRunner",
+    "Crossing", "Cycle", "CycleBranch", "CycleNotFound",
     "DescribingFunctionCycle", "DescribingFunctionEstimate", "EquilibriumCheck",
-    "EquilibriumSet", "KeyOnFrictionNonlinearity", "Landmark", "LocalRunner", "OrbitAnalysis",
+    "EquilibriumSet", "KeyOnFrictionNonlinearity", "Landmark", "OrbitAnalysis",
     "OrbitOptions", "PhasePortrait", "PoincareTable", "PortraitOrbit", "Region", "ReturnMap",
-    "ReturnPoint", "Separatrix", "SerialRunner", "SweepOptions", "SweepResult",
+    "ReturnPoint", "Separatrix", "SweepOptions", "SweepResult",
     "analyse_orbits", "bifurcation_analysis", "check_equilibrium_set", "continue_cycles",
     "describing_function_estimate", "edge_orbit", "equilibrium_set", "find_cycle",
-    "make_runner", "phase_portraits", "plant_transfer_function", "run_chain", "sweep",
+    "phase_portraits", "plant_transfer_function", "run_chain", "sweep",
 ]

@@ -9,12 +9,12 @@ import numpy as np
 
 from ..errors import EmvaInputError
 from ..params import Params
+from ..runner import Runner, serial
 from ..simulate import Plant, SimulationOptions, simulate
 from ._model import gain_law, natural_period
 from .cycles import Cycle
 from .equilibria import EquilibriumSet, equilibrium_set
 from .orbits import OrbitAnalysis
-from .parallel import Runner, SerialRunner
 from .returnmap import ReturnMap
 from .separatrix import _unstable_cycle, edge_orbit
 
@@ -123,4 +123,4 @@ def phase_portraits(params: Params, gains, *, initial: list[tuple[float, float]]
         raise EmvaInputError(f"--K {gains}: expected one or more gains >= 0 N")
     starts = initial or default_initial_conditions(params)
     tasks = [(params, K, starts, t_end, samples, orbits, saturate) for K in gains]
-    return tuple((runner or SerialRunner()).map(_portrait_task, tasks))
+    return tuple(serial(runner).map(_portrait_task, tasks, stage="portraits"))

@@ -10,6 +10,7 @@ beside the orbits of another. Results are per current limit
 from __future__ import annotations
 
 import csv
+import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -18,12 +19,13 @@ import numpy as np
 
 from ..errors import EmvaInputError
 from ..params import Params
+from ..runner import Runner, serial
+from ..store import Chunk, ChunkStore
 from ..target import TargetRegion
 from .landmarks import Landmark, Region
 from .orbits import OrbitAnalysis, OrbitOptions, analyse_orbits
-from .parallel import Runner, SerialRunner
 from .sweep import DIRECTIONS, ChainResult, SweepOptions, run_chain
-from .table import PoincareTable
+from .table import COLUMNS, PoincareTable
 
 __all__ = ["BifurcationDiagram", "BifurcationStudy", "bifurcation_analysis",
            "sweep_estimates"]
@@ -198,6 +200,22 @@ class BifurcationStudy:
         return plot_study(self, path)
 
 
+def _chain_chunk(chain: ChainResult) -> Chunk:
+    t = chain.table
+    return Chunk({c: getattr(t, c) for c in COLUMNS},
+                 {"statuses": chain.statuses, "runs": chain.runs,
+                  "perturbed": list(chain.perturbed), "wall_time": chain.wall_time})
+
+
+def _chain_from(chunk: Chunk, direction: str, imax: float) -> ChainResult:
+    table = PoincareTable(**{c: (np.asarray(chunk.columns[c], dtype=object) if c in
+                                 ("direction", "kind") else
+                                 np.asarray(chunk.columns[c], dtype=float)) for c in COLUMNS})
+    m = chunk.meta
+    return ChainResult(float(imax), direction, table, dict(m["statuses"]), int(m["runs"]),
+                       tuple(m["perturbed"]), float(m["wall_time"]))
+
+
 def _task(task: tuple):
     what, params, options, arg = task
     if what == "orbits":
@@ -209,8 +227,16 @@ def bifurcation_analysis(params: Params, *, imax: list[float] | None = None,
                          directions: tuple[str, ...] = DIRECTIONS,
                          sweep: SweepOptions | None = None,
                          orbits: OrbitOptions | None = None,
-                         runner: Runner | None = None) -> BifurcationStudy:
+                         runner: Runner | None = None,
+                         store: str | Path | None = None) -> BifurcationStudy:
     """Sweeps (``sweep=None`` skips them) and orbits for each current limit.
+
+    All are tasks of ``runner`` (default: here), one stage whose parts are
+    ``sweeps`` and ``return map and landmarks``. With ``store`` (a
+    ``.parquet`` path) each finished sweep is kept as it completes and the
+    file ends as the Poincaré table; a rerun with the same inputs (parameter
+    set, current limits, directions, sweep options) loads the finished
+    sweeps instead of running them again.
 
     The landmarks are properties of the loop, not of the sweep's grid: unless
     ``orbits`` is given they are located on ``[0, max(30 N, sweep.kmax)]``.
@@ -227,8 +253,28 @@ def bifurcation_analysis(params: Params, *, imax: list[float] | None = None,
             for d in directions:
                 sweep.gains(d)
                 tasks.append((d, params, sweep, i))
-    runner = runner or SerialRunner()
-    results = runner.map(_task, tasks)
+    kept = None
+    done: dict[str, Chunk] = {}
+    names = [f"{t[0]}-{t[3]:g}A" for t in tasks]
+    if store is not None and sweep is not None:
+        kept = ChunkStore(store, {"kind": "bifurcation_sweeps", "params": params.digest(),
+                                  "imax": imaxes, "directions": list(directions),
+                                  "sweep": dataclasses.asdict(sweep)})
+        done = kept.load()
+    results: list = [None] * len(tasks)
+    for j, (t, n) in enumerate(zip(tasks, names, strict=True)):
+        if n in done:
+            results[j] = _chain_from(done[n], t[0], t[3])
+    todo = [j for j, r in enumerate(results) if r is None]
+    parts = ["return map and landmarks" if tasks[j][0] == "orbits" else "sweeps" for j in todo]
+    for k, result in serial(runner).completed(_task, [tasks[j] for j in todo],
+                                              stage="bifurcation", parts=parts):
+        j = todo[k]
+        results[j] = result
+        if kept is not None and tasks[j][0] != "orbits":
+            kept.save(names[j], _chain_chunk(result))
+    if kept is not None:
+        kept.finish([n for n, t in zip(names, tasks, strict=True) if t[0] != "orbits"])
     diagrams = []
     for i in imaxes:
         orb = next(r for r, t in zip(results, tasks, strict=True)

@@ -30,10 +30,10 @@ import numpy as np
 
 from ..errors import EmvaInputError
 from ..params import Params
+from ..runner import Runner, serial
 from ..simulate import Plant, SimulationOptions, simulate
 from ._model import gain_law, natural_period, with_imax
 from .equilibria import equilibrium_set
-from .parallel import Runner, SerialRunner
 from .table import PoincareTable
 
 __all__ = ["ChainResult", "DIRECTIONS", "SweepOptions", "SweepResult", "run_chain", "sweep"]
@@ -186,6 +186,5 @@ def sweep(params: Params, *, imax: list[float] | None = None,
         opts.gains(d)  # validates the direction
     imaxes = [params["magnet.Imax"]] if not imax else [float(i) for i in imax]
     tasks = [(params, d, opts, i) for i in imaxes for d in directions]
-    runner = runner or SerialRunner()
-    chains = runner.map(_chain_task, tasks)
+    chains = serial(runner).map(_chain_task, tasks, stage="sweeps")
     return SweepResult(tuple(chains), replace(opts))

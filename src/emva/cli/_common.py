@@ -7,12 +7,15 @@ import json
 import math
 import sys
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..errors import EmvaInputError
 from ..params import Params, load_params
+
+if TYPE_CHECKING:
+    from ..runner import Runner
 
 
 def add_param_args(p: argparse.ArgumentParser) -> None:
@@ -30,6 +33,58 @@ def add_output_args(p: argparse.ArgumentParser, plot: bool = True) -> None:
     p.add_argument("--json", action="store_true", help="print the result as JSON on stdout")
     if plot:
         p.add_argument("--plot", metavar="FILE", help="write the figure (PNG, SVG or PDF)")
+
+
+def positive_int(name: str):
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name}: expected a whole number, got {text!r}") \
+                from None
+        if value < 1:
+            raise argparse.ArgumentTypeError(f"{name}: expected at least 1, got {value}")
+        return value
+    return parse
+
+
+def add_run_args(p: argparse.ArgumentParser, *, scheduler: bool = True) -> None:
+    """``--workers``, ``--scheduler`` and ``--quiet``: where the tasks run and
+    whether progress is shown on stderr."""
+    g = p.add_argument_group("running")
+    g.add_argument("--workers", type=positive_int("--workers"), metavar="N",
+                   help="local processes (default: every core; 1 runs in this process)")
+    if scheduler:
+        g.add_argument("--scheduler", metavar="ADDRESS",
+                       help="run the tasks on a dask.distributed cluster, e.g. "
+                       "tcp://host:8786 (checked before any work)")
+    g.add_argument("--quiet", action="store_true",
+                   help="no progress on stderr (a live line on a terminal, stage lines "
+                   "otherwise)")
+
+
+def runner_from_args(args: argparse.Namespace) -> Runner:
+    """The runner the options ask for, with its progress reporter; a bad
+    scheduler address is refused here, before any work."""
+    from ..progress import Progress
+    from ..runner import make_runner
+
+    scheduler = getattr(args, "scheduler", None)
+    try:
+        return make_runner(args.workers, scheduler, progress=Progress(quiet=args.quiet))
+    except EmvaInputError as exc:
+        if scheduler:
+            raise EmvaInputError(f"--{exc}") from None
+        raise
+
+
+def with_timings(obj: Any, runner: Runner) -> Any:
+    """A command's JSON with the stage times (s) under ``timings`` (in each
+    row when the JSON is a list)."""
+    timings = {k: round(v, 4) for k, v in runner.timings.items()}
+    if isinstance(obj, dict):
+        return obj | {"timings": timings}
+    return [row | {"timings": timings} for row in obj]
 
 
 def params_from_args(args: argparse.Namespace) -> Params:

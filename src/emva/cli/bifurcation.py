@@ -2,41 +2,22 @@
 
 from __future__ import annotations
 
-import argparse
-
-from ..bifurcation import OrbitOptions, SweepOptions, bifurcation_analysis, make_runner
+from ..bifurcation import OrbitOptions, SweepOptions, bifurcation_analysis
 from ..digital import compare_diagrams
 from ..errors import EmvaInputError
 from ._common import (
     PLOT_SUFFIXES,
     add_output_args,
     add_param_args,
+    add_run_args,
     check_output_path,
     params_from_args,
     positive_float,
+    positive_int,
     print_json,
+    runner_from_args,
+    with_timings,
 )
-
-
-def positive_int(name: str):
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name}: expected a whole number, got {text!r}") \
-                from None
-        if value < 1:
-            raise argparse.ArgumentTypeError(f"{name}: expected at least 1")
-        return value
-    return parse
-
-
-def add_parallel_args(p: argparse.ArgumentParser) -> None:
-    g = p.add_argument_group("parallel")
-    g.add_argument("--workers", type=positive_int("--workers"), metavar="N",
-                   help="local processes (default: every core; 1 runs in this process)")
-    g.add_argument("--scheduler", metavar="ADDRESS",
-                   help="run the tasks on a dask.distributed cluster, e.g. tcp://host:8786")
 
 
 def register(sub) -> None:
@@ -69,9 +50,10 @@ def register(sub) -> None:
                    "docs/digital.md) on the same grid and report the landmark shifts; with "
                    "--plot FILE also FILE-digital-<Imax>A with the bench over the ideal "
                    "diagram (Fig. 15)")
-    add_parallel_args(p)
+    add_run_args(p)
     p.add_argument("--out", metavar="FILE", help="Poincaré points as a tidy table "
-                   "(imax, direction, K, kind, x, v, t): .csv or .parquet")
+                   "(imax, direction, K, kind, x, v, t): .csv, or .parquet (written sweep "
+                   "by sweep; a rerun with the same inputs keeps the finished sweeps)")
     p.add_argument("--table-iii", metavar="FILE.csv",
                    help="landmarks and regions per current limit as CSV (Table III)")
     add_output_args(p)
@@ -96,13 +78,15 @@ def run(args) -> int:
         kmin=args.kmin, kmax=args.kmax, dk=args.dk, transient=args.transient,
         samples=args.samples)
     orbits = OrbitOptions(kmax=max(30.0, args.kmax), tol=args.tol)
-    with make_runner(args.workers, args.scheduler) as runner:
+    store = out if out is not None and out.suffix.lower() == ".parquet" else None
+    with runner_from_args(args) as runner:
         study = bifurcation_analysis(params, imax=args.imax, directions=directions,
-                                     sweep=sweep, orbits=orbits, runner=runner)
+                                     sweep=sweep, orbits=orbits, runner=runner, store=store)
     bench = [compare_diagrams(d.params, d.table, directions, sweep, imax=d.imax)
              for d in study.diagrams] if args.digital else []
     if out is not None:
-        study.write(out)
+        if store is None:  # the Parquet store is written as the sweeps finish
+            study.write(out)
         for b in bench:
             b.table.write(out.with_name(f"{out.stem}-digital-{b.imax:g}A{out.suffix}"))
     if table3 is not None:
@@ -121,7 +105,7 @@ def run(args) -> int:
         rows = study.to_dict()
         for row, b in zip(rows, bench, strict=False):
             row["digital"] = b.to_dict()
-        print_json(rows)
+        print_json(with_timings(rows, runner))
         return 0
     for d in study.diagrams:
         print(f"Imax = {d.imax:g} A")

@@ -8,10 +8,13 @@ from ._common import (
     PLOT_SUFFIXES,
     add_output_args,
     add_param_args,
+    add_run_args,
     check_output_path,
     params_from_args,
     positive_float,
     print_json,
+    runner_from_args,
+    with_timings,
 )
 
 
@@ -31,10 +34,10 @@ def register(sub) -> None:
     p.add_argument("--imax", type=positive_float("--imax"), metavar="A",
                    help="current limit (A), default magnet.Imax")
     p.add_argument("--no-catch", action="store_true", help="stop at the target entry")
-    p.add_argument("--workers", type=int, default=None, help="parallel processes")
     p.add_argument("--digital", action="store_true", help="also run each gain through the "
                    "digital bench ([sensor], [coil]: sampled loop, sensor, estimator, dead "
                    "zone, hysteresis coils; docs/digital.md) and show both in one table")
+    add_run_args(p)
     add_output_args(p)
     p.set_defaults(func=run)
 
@@ -45,9 +48,10 @@ def run(args) -> int:
         params = params.replace({"magnet.Imax": args.imax})
     plot = check_output_path(args.plot, PLOT_SUFFIXES, "--plot")
     gains = args.K if args.K else [params["control.K"]]
-    results = keyon_many(params, gains, target=args.target, law=args.law,
-                         catch=not args.no_catch, workers=args.workers,
-                         keep_trajectory=plot is not None)
+    with runner_from_args(args) as runner:
+        results = keyon_many(params, gains, target=args.target, law=args.law,
+                             catch=not args.no_catch, runner=runner,
+                             keep_trajectory=plot is not None)
     chains = ["ideal"] * len(results)
     if args.digital:
         bench = digital_keyon_many(params, gains, target=args.target, law=args.law,
@@ -59,7 +63,7 @@ def run(args) -> int:
     if args.json:
         rows = [r.to_dict() | ({"chain": c} if args.digital else {})
                 for r, c in zip(results, chains, strict=True)]
-        print_json(rows if len(rows) > 1 else rows[0])
+        print_json(with_timings(rows if len(rows) > 1 else rows[0], runner))
         return 0
     print(f"natural rise time t_n = {results[0].t_n * 1e3:.3f} ms, "
           f"t_max = {results[0].t_max * 1e3:.1f} ms, Imax = {results[0].imax:g} A")

@@ -4,18 +4,21 @@ from __future__ import annotations
 
 import csv
 
-from ..bifurcation import OrbitOptions, analyse_orbits, make_runner, phase_portraits
+from ..bifurcation import OrbitOptions, analyse_orbits, phase_portraits
 from ..plotting.bifurcation import plot_phase_portraits
 from ._common import (
     PLOT_SUFFIXES,
     add_output_args,
     add_param_args,
+    add_run_args,
     check_output_path,
     params_from_args,
     positive_float,
+    positive_int,
     print_json,
+    runner_from_args,
+    with_timings,
 )
-from .bifurcation import add_parallel_args, positive_int
 
 
 def register(sub) -> None:
@@ -33,7 +36,7 @@ def register(sub) -> None:
                    help="samples per trajectory (default 4000)")
     p.add_argument("--no-cycles", action="store_true",
                    help="trajectories only (skip the return-map analysis)")
-    add_parallel_args(p)
+    add_run_args(p)
     p.add_argument("--out", metavar="FILE.csv", help="every curve as CSV: K, curve, role, x, v")
     add_output_args(p)
     p.set_defaults(func=run)
@@ -44,10 +47,10 @@ def run(args) -> int:
     plot = check_output_path(args.plot, PLOT_SUFFIXES, "--plot")
     out = check_output_path(args.out, (".csv",), "--out")
     orbits = None
-    if not args.no_cycles:
-        orbits = analyse_orbits(params, OrbitOptions(kmax=max(30.0, max(args.K) + 1.0),
-                                                     describing_points=10))
-    with make_runner(args.workers, args.scheduler) as runner:
+    with runner_from_args(args) as runner:
+        if not args.no_cycles:
+            orbits = analyse_orbits(params, OrbitOptions(kmax=max(30.0, max(args.K) + 1.0),
+                                                         describing_points=10))
         portraits = phase_portraits(params, args.K, t_end=args.t_end, samples=args.samples,
                                     orbits=orbits, runner=runner)
     if out is not None:
@@ -61,7 +64,7 @@ def run(args) -> int:
     if plot is not None:
         plot_phase_portraits(portraits, plot)
     if args.json:
-        print_json([pp.to_dict() for pp in portraits])
+        print_json(with_timings([pp.to_dict() for pp in portraits], runner))
         return 0
     for pp in portraits:
         eq = pp.equilibrium

@@ -6,7 +6,14 @@ from pathlib import Path
 
 from ..errors import EmvaInputError
 from ..report import build_report
-from ._common import add_param_args, params_from_args, print_json
+from ._common import (
+    add_param_args,
+    add_run_args,
+    params_from_args,
+    print_json,
+    runner_from_args,
+    with_timings,
+)
 
 
 def register(sub) -> None:
@@ -19,7 +26,7 @@ def register(sub) -> None:
     p.add_argument("--out", metavar="DIR", default="report", help="output folder (report)")
     p.add_argument("--quick", action="store_true",
                    help="coarser grids and fewer samples (under two minutes)")
-    p.add_argument("--workers", type=int, default=None, help="parallel processes")
+    add_run_args(p, scheduler=False)
     p.add_argument("--json", action="store_true", help="print a summary as JSON")
     p.set_defaults(func=run)
 
@@ -29,12 +36,15 @@ def run(args) -> int:
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise EmvaInputError(f"--out {out}: exists and is not a folder")
-    result = build_report(params, out, quick=args.quick, workers=args.workers)
+    with runner_from_args(args) as runner:
+        say = None if args.quiet else runner.progress.message
+        result = build_report(params, out, quick=args.quick, runner=runner, progress=say)
     if args.json:
-        print_json({"index": str(result.index), "computed": result.computed,
-                    "reused": result.reused, "seconds": result.seconds,
-                    "comparison": {"columns": result.comparison.columns,
-                                   "rows": result.comparison.rows}})
+        print_json(with_timings({
+            "index": str(result.index), "computed": result.computed,
+            "reused": result.reused, "seconds": result.seconds,
+            "comparison": {"columns": result.comparison.columns,
+                           "rows": result.comparison.rows}}, runner))
     else:
         print(f"report written: {result.index}")
         print(f"  figures: {out / 'figures'}   tables: {out / 'tables'}")

@@ -11,10 +11,14 @@ from ._common import (
     PLOT_SUFFIXES,
     add_output_args,
     add_param_args,
+    add_run_args,
     check_output_path,
     params_from_args,
     positive_float,
+    positive_int,
     print_json,
+    runner_from_args,
+    with_timings,
 )
 
 
@@ -29,6 +33,7 @@ def register(sub) -> None:
     c.add_argument("--range", type=positive_float("--range"), default=0.2, dest="rel",
                    help="relative variation (default 0.2)")
     c.add_argument("--out", metavar="FILE.csv")
+    add_run_args(c)
     add_output_args(c)
     c.set_defaults(func=run_corners)
     m = ps.add_parser("montecarlo", help="random parameter sets from a distribution file")
@@ -41,9 +46,12 @@ def register(sub) -> None:
     m.add_argument("--imax", type=positive_float("--imax"), help="current limit (A)")
     m.add_argument("--samples", type=int, help="number of samples (default: file, or 1000)")
     m.add_argument("--seed", type=int, help="random seed (default: file, or 0)")
-    m.add_argument("--workers", type=int, default=None, help="local processes")
-    m.add_argument("--scheduler", metavar="ADDRESS", help="dask.distributed scheduler")
-    m.add_argument("--out", metavar="FILE.csv")
+    m.add_argument("--chunk", type=positive_int("--chunk"), default=50,
+                   help="samples per task (default 50)")
+    m.add_argument("--out", metavar="FILE", help="the probability table (.csv), or every "
+                   "sample (.parquet: written chunk by chunk; a rerun with the same inputs "
+                   "continues where an interrupted one stopped)")
+    add_run_args(m)
     add_output_args(m)
     m.set_defaults(func=run_montecarlo)
 
@@ -52,13 +60,14 @@ def run_corners(args) -> int:
     params = params_from_args(args)
     plot = check_output_path(args.plot, PLOT_SUFFIXES, "--plot")
     out = check_output_path(args.out, (".csv",), "--out")
-    result = friction_corners(params, args.K, imax=args.imax, rel=args.rel)
+    with runner_from_args(args) as runner:
+        result = friction_corners(params, args.K, imax=args.imax, rel=args.rel, runner=runner)
     if out is not None:
         result.to_csv(out)
     if plot is not None:
         result.plot(plot)
     if args.json:
-        print_json(result.to_dict())
+        print_json(with_timings(result.to_dict(), runner))
         return 0
     print(f"K = {result.K:g} N, Imax = {result.imax:g} A, friction ±{result.rel:.0%}")
     print(f"{'case':>8} {'Fc':>6} {'Fs':>6} {'vs':>7} {'b':>6} {'t_k (ms)':>9} spec")
@@ -74,24 +83,23 @@ def run_montecarlo(args) -> int:
     if args.imax is not None:
         params = params.replace({"magnet.Imax": args.imax})
     plot = check_output_path(args.plot, PLOT_SUFFIXES, "--plot")
-    out = check_output_path(args.out, (".csv",), "--out")
+    out = check_output_path(args.out, (".csv", ".parquet"), "--out")
     dists, settings = load_distributions(args.dist, params)
     gains = args.K or list(np.arange(args.kmin, args.kmax + 0.5 * args.dk, args.dk))
     samples = args.samples or settings.get("samples", 1000)
     seed = args.seed if args.seed is not None else settings.get("seed", 0)
-
-    def progress(done: int, total: int) -> None:
-        print(f"\r{done}/{total} chunks", end="" if done < total else "\n", file=sys.stderr)
-
-    result = monte_carlo(params, dists, gains, samples=samples, seed=seed,
-                         workers=args.workers, scheduler=args.scheduler,
-                         progress=None if args.json else progress)
-    if out is not None:
+    store = out if out is not None and out.suffix.lower() == ".parquet" else None
+    with runner_from_args(args) as runner:
+        result = monte_carlo(params, dists, gains, samples=samples, seed=seed,
+                             chunk=args.chunk, runner=runner, store=store)
+    if result.settings.get("notice"):
+        print(f"emva: {result.settings['notice']}", file=sys.stderr)
+    if out is not None and store is None:
         result.to_csv(out)
     if plot is not None:
         result.plot(plot)
     if args.json:
-        print_json(result.to_dict())
+        print_json(with_timings(result.to_dict(), runner))
         return 0
     lo, hi = result.band
     print(f"{result.ok.shape[0]} samples (seed {result.seed}, {result.rejected} redrawn)")
@@ -99,4 +107,7 @@ def run_montecarlo(args) -> int:
     for k, p, a, b in zip(result.gains, result.probability, lo, hi, strict=True):
         print(f"{k:7.2f} {p:8.3f}   [{a:.3f}, {b:.3f}]")
     print(f"best gain: {result.best_gain:g} N")
+    if store is not None:
+        print(f"samples: {store} ({result.settings['resumed']} of {result.ok.shape[0]} "
+              "from an earlier run)")
     return 0

@@ -7,10 +7,13 @@ from ._common import (
     PLOT_SUFFIXES,
     add_output_args,
     add_param_args,
+    add_run_args,
     check_output_path,
     params_from_args,
     positive_float,
     print_json,
+    runner_from_args,
+    with_timings,
 )
 
 
@@ -34,8 +37,8 @@ def register(sub) -> None:
     p.add_argument("--dk", type=positive_float("--dk"), default=0.5, help="scan step (N)")
     p.add_argument("--tol", type=positive_float("--tol"), default=0.01,
                    help="bisection tolerance on the interval ends (N)")
-    p.add_argument("--workers", type=int, default=None)
     p.add_argument("--out", metavar="FILE.csv", help="write Table IV as CSV")
+    add_run_args(p)
     add_output_args(p)
     p.set_defaults(func=run)
 
@@ -44,15 +47,17 @@ def run(args) -> int:
     params = params_from_args(args)
     plot = check_output_path(args.plot, PLOT_SUFFIXES, "--plot")
     out = check_output_path(args.out, (".csv",), "--out")
-    result = tune(params, args.imax, t_max=args.tmax, target=args.target,
-                  k_range=(args.kmin, args.kmax), dk=args.dk, tol=args.tol,
-                  limit=ImpactLimit(energy_fraction=args.impact_energy), workers=args.workers)
+    limit = ImpactLimit(energy_fraction=args.impact_energy)
+    with runner_from_args(args) as runner:
+        result = tune(params, args.imax, t_max=args.tmax, target=args.target,
+                      k_range=(args.kmin, args.kmax), dk=args.dk, tol=args.tol,
+                      limit=limit, runner=runner)
     if out is not None:
         result.to_csv(out)
     if plot is not None:
         result.plot(plot)
     if args.json:
-        print_json(result.to_dict())
+        print_json(with_timings(result.to_dict(), runner))
         return 0
     print(f"key-on spec: t_n = {result.t_n * 1e3:.2f} ms <= t_k <= {result.t_max * 1e3:.0f} ms; "
           f"steady impact speed <= {result.speed_limit:.3f} m/s "

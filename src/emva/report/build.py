@@ -6,11 +6,11 @@ import csv
 import sys
 import time
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
 
 from ..params import Params
+from ..runner import Runner, serial
 from ._base import SectionCache, SectionOutput, Table
 from ._html import render_page
 from .sections import SECTIONS, comparison_table
@@ -25,6 +25,10 @@ class ReportResult:
     reused: list[str]
     comparison: Table
     seconds: float
+
+
+def _section_task(task: tuple) -> SectionOutput:
+    return _run_section(*task)
 
 
 def _run_section(name: str, params: Params, quick: bool, fig_dir: str) -> SectionOutput:
@@ -72,7 +76,7 @@ def build_report(
     out_dir: str | Path = "report",
     *,
     quick: bool = False,
-    workers: int | None = None,
+    runner: Runner | None = None,
     progress: Callable[[str], None] | None = _stderr_progress,
     sections: list[str] | None = None,
 ) -> ReportResult:
@@ -80,6 +84,9 @@ def build_report(
 
     Sections whose inputs (the parameters they read and the settings) have
     not changed since the last run in ``out_dir`` are reused from its cache.
+    The sections to compute are tasks of ``runner`` (default: here, in
+    order); each is cached as soon as it is done, so an interrupted report
+    keeps the finished ones.
     """
     start = time.perf_counter()
     say = progress or (lambda _m: None)
@@ -103,28 +110,22 @@ def build_report(
     say(f"computing {len(todo)} of {len(chosen)} sections"
         f"{' (quick mode)' if quick else ''}...")
     if todo:
-        if workers == 1 or len(todo) == 1:
-            for s in todo:
-                t0 = time.perf_counter()
-                results[s.name] = _run_section(s.name, params, quick, str(fig_dir))
-                cache.store(s.name, keys[s.name], results[s.name])
-                n_done += 1
-                say(f"[{n_done}/{len(todo)}]    {s.title} ({time.perf_counter() - t0:.1f} s)")
-        else:
-            with ProcessPoolExecutor(max_workers=workers) as pool:
-                kernels = ["ideal"] + (["digital"] if any(s.name == "bench" for s in todo)
-                                       else [])
-                warm = list(pool.map(_warm_up, kernels))
-                say(f"simulators ready ({max(warm):.1f} s)")
-                futures = {pool.submit(_run_section, s.name, params, quick, str(fig_dir)): s
-                           for s in todo}
-                for fut in as_completed(futures):
-                    s = futures[fut]
-                    results[s.name] = fut.result()
-                    cache.store(s.name, keys[s.name], results[s.name])
-                    n_done += 1
-                    say(f"[{n_done}/{len(todo)}]    {s.title} "
-                        f"({time.perf_counter() - start:.1f} s elapsed)")
+        runner = serial(runner)
+        if runner.workers > 1 and len(todo) > 1:
+            # compile both simulators side by side, one per worker, first
+            kernels = ["ideal"] + (["digital"] if any(s.name == "bench" for s in todo)
+                                   else [])
+            warm = runner.map(_warm_up, kernels, stage="simulators")
+            say(f"simulators ready ({max(warm):.1f} s)")
+        tasks = [(s.name, params, quick, str(fig_dir)) for s in todo]
+        for i, output in runner.completed(_section_task, tasks, stage="sections",
+                                          parts=[s.name for s in todo]):
+            s = todo[i]
+            results[s.name] = output
+            cache.store(s.name, keys[s.name], output)
+            n_done += 1
+            say(f"[{n_done}/{len(todo)}]    {s.title} "
+                f"({time.perf_counter() - start:.1f} s elapsed)")
     numbers: dict = {}
     for r in results.values():
         numbers.update(r.numbers)

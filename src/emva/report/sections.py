@@ -97,8 +97,7 @@ def compute_keyon(params: Params, settings: dict) -> SectionOutput:
 def compute_tuning(params: Params, settings: dict) -> SectionOutput:
     from ..tuning import tune
 
-    res = tune(params, settings["imax"], dk=settings["dk"], tol=settings["tol"],
-               workers=1)
+    res = tune(params, settings["imax"], dk=settings["dk"], tol=settings["tol"])
     rows = [[i.imax, i.k_min, i.k_max, i.limited_by] for i in res.intervals]
     numbers: dict = {"tune_common_lo": res.common[0] if res.common else None,
                      "tune_common_hi": res.common[1] if res.common else None}
@@ -143,7 +142,7 @@ def compute_robustness(params: Params, settings: dict) -> SectionOutput:
     dists = [Distribution(k, "uniform", params[k] * 0.8, params[k] * 1.2)
              for k in ("friction.Fc", "friction.Fs", "friction.vs", "friction.b")]
     mc = monte_carlo(params, dists, np.arange(16.0, 26.01, 1.0), samples=settings["samples"],
-                     seed=0, workers=1)
+                     seed=0)
     lo, hi = mc.band
     out.figures.append(Figure("montecarlo", "Monte Carlo: probability of meeting the spec",
                               mc.plot()))

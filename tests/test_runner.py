@@ -6,18 +6,11 @@ import numpy as np
 import pytest
 
 from emva import load_params
-from emva.bifurcation import (
-    DaskRunner,
-    LocalRunner,
-    OrbitOptions,
-    SerialRunner,
-    SweepOptions,
-    bifurcation_analysis,
-    make_runner,
-    sweep,
-)
+from emva.bifurcation import OrbitOptions, SweepOptions, bifurcation_analysis, sweep
 from emva.bifurcation.table import COLUMNS
 from emva.errors import EmvaInputError
+from emva.progress import Progress
+from emva.runner import DaskRunner, LocalRunner, SerialRunner, make_runner
 
 OPTS = SweepOptions(kmin=13.0, kmax=15.0, dk=0.5, transient=0.05, samples=6)
 
@@ -26,6 +19,16 @@ def _same(a, b) -> None:
     assert len(a) == len(b) > 0
     for c in COLUMNS:
         assert np.array_equal(getattr(a, c), getattr(b, c)), c
+
+
+def _square(x: int) -> int:
+    return x * x
+
+
+def _fail_on_three(x: int) -> int:
+    if x == 3:
+        raise ValueError("three")
+    return x
 
 
 @pytest.fixture(scope="module")
@@ -41,25 +44,51 @@ def test_local_processes_match_serial(serial):
         (14.0, "forward"), (14.0, "backward"), (18.0, "forward"), (18.0, "backward")]
 
 
+def test_map_keeps_order_and_completed_gives_every_index():
+    items = list(range(12))
+    for runner in (SerialRunner(), LocalRunner(2)):
+        with runner:
+            assert runner.map(_square, items, stage="squares") == [i * i for i in items]
+            got = dict(runner.completed(_square, items))
+            assert got == {i: i * i for i in items}
+
+
+def test_a_failing_task_stops_the_batch_and_the_pool():
+    runner = LocalRunner(2)
+    with pytest.raises(ValueError, match="three"), runner:
+        runner.map(_fail_on_three, range(8))
+    assert runner._pool is None  # terminated, not left running
+
+
 def test_dask_cluster_matches_serial(serial):
     distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
                                   dashboard_address=None) as cluster:
-        with make_runner(scheduler=cluster.scheduler_address) as runner:
+        progress = Progress(quiet=True)
+        with make_runner(scheduler=cluster.scheduler_address, progress=progress) as runner:
             assert isinstance(runner, DaskRunner) and runner.workers == 2
             par = sweep(load_params(), imax=[14.0, 18.0], options=OPTS, runner=runner)
             study = bifurcation_analysis(
                 load_params(), sweep=None, runner=runner,
                 orbits=OrbitOptions(separatrix_points=4, describing_points=3,
                                     equilibrium_checks=1))
+            assert runner.map(_square, range(5)) == [0, 1, 4, 9, 16]
     _same(serial.table, par.table)
     assert study.diagrams[0].landmarks["hopf"].K == 13.9
+    # progress counted from the completed futures: every stage timed
+    assert {"sweeps", "bifurcation", "return map and landmarks", "tasks"} <= set(
+        progress.timings)
 
 
 def test_runner_choices():
     assert isinstance(make_runner(1), SerialRunner)
     assert isinstance(make_runner(), LocalRunner)
-    with pytest.raises(EmvaInputError, match="workers"):
-        LocalRunner(0)
+    for bad in (0, -2):
+        with pytest.raises(EmvaInputError, match="workers"):
+            make_runner(bad)
+        with pytest.raises(EmvaInputError, match="workers"):
+            LocalRunner(bad)
     with pytest.raises(EmvaInputError, match="cannot connect"):
         DaskRunner("tcp://127.0.0.1:1", timeout=1)
+    with pytest.raises(EmvaInputError, match="cannot connect"):
+        DaskRunner("not an address", timeout=1)

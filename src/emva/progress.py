@@ -1,0 +1,96 @@
+"""Progress of long runs on stderr, and the time each stage took.
+
+A :class:`Progress` is handed to the runner (:func:`emva.runner.make_runner`),
+which opens one stage per batch of tasks and counts every finished task. On
+a terminal each running stage is a live line (stage, done/total, elapsed,
+time left); when the stream is not a terminal (a log, a pipe) a stage gives
+one line when it starts and one when it ends, with its time; ``quiet`` shows
+nothing. In every case :attr:`Progress.timings` records the seconds of each
+stage, for the ``timings`` of a command's JSON.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from typing import TextIO
+
+__all__ = ["Progress", "Stage"]
+
+
+class Stage:
+    """One named batch of ``total`` tasks; use as a context manager."""
+
+    def __init__(self, progress: Progress, name: str, total: int) -> None:
+        self.progress = progress
+        self.name = name
+        self.total = int(total)
+        self.done = 0
+        self._start = time.perf_counter()
+        self._bar = None
+        if progress.live:
+            from tqdm import tqdm
+
+            self._bar = tqdm(total=self.total, desc=name, file=progress.stream, unit="task",
+                             leave=True, dynamic_ncols=True, mininterval=0.2)
+        elif not progress.quiet:
+            progress.message(f"[{name}] {self.total} task{'s' * (self.total != 1)}...")
+
+    @property
+    def elapsed(self) -> float:
+        return time.perf_counter() - self._start
+
+    def advance(self, n: int = 1, *, part: str | None = None, seconds: float = 0.0) -> None:
+        """``n`` more tasks finished; ``part`` names their sub-stage and
+        ``seconds`` the time they ran (added to that sub-stage's timing)."""
+        self.done += n
+        if part is not None:
+            t = self.progress.timings
+            t[part] = t.get(part, 0.0) + seconds
+        if self._bar is not None:
+            self._bar.update(n)
+
+    def close(self, completed: bool = True) -> None:
+        t = self.progress.timings
+        t[self.name] = t.get(self.name, 0.0) + self.elapsed
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None
+        elif not self.progress.quiet and completed:
+            self.progress.message(f"[{self.name}] {self.done}/{self.total} done in "
+                                  f"{self.elapsed:.1f} s")
+
+    def __enter__(self) -> Stage:
+        return self
+
+    def __exit__(self, exc_type, *_exc) -> None:
+        self.close(completed=exc_type is None)
+
+
+class Progress:
+    """Where progress goes: ``stream`` (stderr), live on a terminal unless
+    ``live`` says otherwise; ``quiet`` shows nothing but still times stages."""
+
+    def __init__(self, stream: TextIO | None = None, *, quiet: bool = False,
+                 live: bool | None = None) -> None:
+        self.stream = stream if stream is not None else sys.stderr
+        self.quiet = bool(quiet)
+        if live is None:
+            isatty = getattr(self.stream, "isatty", None)
+            live = bool(isatty and isatty())
+        self.live = live and not self.quiet
+        self.timings: dict[str, float] = {}
+
+    def stage(self, name: str, total: int) -> Stage:
+        return Stage(self, name, total)
+
+    def message(self, text: str) -> None:
+        """One line for the user (kept clear of any live line)."""
+        if self.quiet:
+            return
+        if self.live:
+            from tqdm import tqdm
+
+            tqdm.write(text, file=self.stream)
+        else:
+            print(text, file=self.stream, flush=True)
