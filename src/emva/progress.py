@@ -11,11 +11,19 @@ stage, for the ``timings`` of a command's JSON.
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 from typing import TextIO
 
 __all__ = ["Progress", "Stage"]
+
+
+def _width(stream: TextIO) -> int:
+    try:
+        return os.get_terminal_size(stream.fileno()).columns
+    except (AttributeError, OSError, ValueError):
+        return 0
 
 
 class Stage:
@@ -31,8 +39,11 @@ class Stage:
         if progress.live:
             from tqdm import tqdm
 
+            # a terminal that reports no size (0 x 0) would hide the line
+            sized = _width(progress.stream) > 0
             self._bar = tqdm(total=self.total, desc=name, file=progress.stream, unit="task",
-                             leave=True, dynamic_ncols=True, mininterval=0.2)
+                             leave=True, dynamic_ncols=sized, ncols=None if sized else 80,
+                             nrows=None if sized else 24, mininterval=0.2)
         elif not progress.quiet:
             progress.message(f"[{name}] {self.total} task{'s' * (self.total != 1)}...")
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import pkgutil
+import signal
 import sys
 
 from ..errors import EmvaInputError
@@ -44,6 +45,17 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:
+        # the runner has stopped its workers; a second Ctrl-C must not break
+        # the exit (atexit handlers still run)
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        print("emva: interrupted", file=sys.stderr)
+        return 130
+
+
+def _main(argv: list[str] | None) -> int:
     args_in = sys.argv[1:] if argv is None else list(argv)
     # the first word names the subcommand: import only its module
     first = next((a for a in args_in if not a.startswith("-")), None)
@@ -54,9 +66,6 @@ def main(argv: list[str] | None = None) -> int:
     except EmvaInputError as exc:
         print(f"emva: error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("emva: interrupted", file=sys.stderr)
-        return 130
     return int(code or 0)
 
 

@@ -43,7 +43,7 @@ def positive_int(name: str):
             raise argparse.ArgumentTypeError(f"{name}: expected a whole number, got {text!r}") \
                 from None
         if value < 1:
-            raise argparse.ArgumentTypeError(f"{name}: expected at least 1, got {value}")
+            raise argparse.ArgumentTypeError(f"expected at least 1, got {value}")
         return value
     return parse
 
