@@ -37,16 +37,16 @@ import numpy as np
 
 from emva import load_params
 from emva.identification import FitOptions, GAOptions, identify, synth_free, synth_onset
+from emva.runner import make_runner
 
 FACTORS = {"Fc": 0.7, "Fs": 1.3, "vs": 0.7, "b": 1.3}
 
 
-def _cases(workers: int) -> dict[str, tuple[FitOptions, bool]]:
+def _cases() -> dict[str, tuple[FitOptions, bool]]:
     return {
-        "quick": (FitOptions(ga=GAOptions(16, 8, 6), profile_points=0, workers=workers),
-                  False),
-        "default": (FitOptions(workers=workers), False),
-        "joint": (FitOptions(workers=workers), True),
+        "quick": (FitOptions(ga=GAOptions(16, 8, 6), profile_points=0), False),
+        "default": (FitOptions(), False),
+        "joint": (FitOptions(), True),
     }
 
 
@@ -59,11 +59,13 @@ def run(repeats: int = 3, workers: int = 2) -> dict[str, Any]:
     identify(free, preset, options=FitOptions(ga=GAOptions(8, 1, 4), profile_points=0))
     out: dict[str, Any] = {"machine": {"cpus": os.cpu_count(), "workers": workers},
                            "cases": {}}
-    for name, (opts, joint) in _cases(workers).items():
+    for name, (opts, joint) in _cases().items():
         times, res = [], None
         for _ in range(repeats):
             t0 = time.perf_counter()
-            res = identify(free, preset, onset=onset if joint else None, options=opts, seed=1)
+            with make_runner(workers) as runner:
+                res = identify(free, preset, onset=onset if joint else None, options=opts,
+                               seed=1, runner=runner)
             times.append(time.perf_counter() - t0)
         assert res is not None
         sec = statistics.median(times)
@@ -80,7 +82,8 @@ def run(repeats: int = 3, workers: int = 2) -> dict[str, Any]:
 
 def corners(workers: int = 2) -> dict[str, Any]:
     preset = load_params()
-    quick = FitOptions(ga=GAOptions(16, 8, 6), profile_points=5, workers=workers)
+    quick = FitOptions(ga=GAOptions(16, 8, 6), profile_points=5)
+    runner = make_runner(workers)
     rows = []
     for signs in itertools.product((-1, 1), repeat=4):
         f = {k: 1 + 0.3 * s for k, s in zip(FACTORS, signs, strict=True)}
@@ -88,10 +91,10 @@ def corners(workers: int = 2) -> dict[str, Any]:
                                 for k, v in f.items()})
         free = synth_free(truth, seed=11)
         onset = synth_onset(truth, np.arange(10.0, 21.01, 0.5), t_end=0.008, seed=12)
-        alone = identify(free, preset, options=quick, seed=1)
+        alone = identify(free, preset, options=quick, seed=1, runner=runner)
         joint = identify(free, preset, onset=onset,
-                         options=FitOptions(ga=quick.ga, profile_points=0, workers=workers),
-                         seed=1)
+                         options=FitOptions(ga=quick.ga, profile_points=0), seed=1,
+                         runner=runner)
         row: dict[str, Any] = {"factors": f}
         for tag, res in (("free", alone), ("joint", joint)):
             row[tag] = {k: {"rel_error": res[k].value / truth[f"friction.{k}"] - 1,
@@ -103,6 +106,7 @@ def corners(workers: int = 2) -> dict[str, Any]:
                         for k in FACTORS}
             row[tag]["seconds"] = res.elapsed
         rows.append(row)
+    runner.close()
 
     def worst(tag: str, k: str) -> float:
         return max(abs(r[tag][k]["rel_error"]) for r in rows)

@@ -19,6 +19,7 @@ from emva.identification import (
     synth_onset,
 )
 from emva.identification.uncertainty import linearised
+from emva.runner import LocalRunner
 
 SMALL_GA = GAOptions(population=16, generations=8, parents=6)
 FRICTION = ("Fc", "Fs", "vs", "b")
@@ -105,9 +106,9 @@ def test_noise_free_preset_data_return_the_preset(preset):
 
 def test_parallel_and_serial_runs_agree(free_record, preset):
     opts = FitOptions(ga=GAOptions(population=8, generations=3, parents=4), profile_points=0)
-    a = identify(free_record, preset, ("Fc", "b"), options=opts, seed=5)
-    b = identify(free_record, preset, ("Fc", "b"),
-                 options=FitOptions(ga=opts.ga, profile_points=0, workers=1), seed=5)
+    with LocalRunner(2) as runner:
+        a = identify(free_record, preset, ("Fc", "b"), options=opts, seed=5, runner=runner)
+    b = identify(free_record, preset, ("Fc", "b"), options=opts, seed=5)
     assert a["Fc"].value == b["Fc"].value and a["b"].value == b["b"].value
     assert a.model_runs == b.model_runs
 

@@ -27,25 +27,27 @@ def _width(stream: TextIO) -> int:
 
 
 class Stage:
-    """One named batch of ``total`` tasks; use as a context manager."""
+    """One named batch of ``total`` tasks (or other ``unit``); use as a
+    context manager."""
 
-    def __init__(self, progress: Progress, name: str, total: int) -> None:
+    def __init__(self, progress: Progress, name: str, total: int, unit: str = "task") -> None:
         self.progress = progress
         self.name = name
         self.total = int(total)
         self.done = 0
         self._start = time.perf_counter()
         self._bar = None
+        progress._open.add(name)
         if progress.live:
             from tqdm import tqdm
 
             # a terminal that reports no size (0 x 0) would hide the line
             sized = _width(progress.stream) > 0
-            self._bar = tqdm(total=self.total, desc=name, file=progress.stream, unit="task",
+            self._bar = tqdm(total=self.total, desc=name, file=progress.stream, unit=unit,
                              leave=True, dynamic_ncols=sized, ncols=None if sized else 80,
                              nrows=None if sized else 24, mininterval=0.2)
         elif not progress.quiet:
-            progress.message(f"[{name}] {self.total} task{'s' * (self.total != 1)}...")
+            progress.message(f"[{name}] {self.total} {unit}{'s' * (self.total != 1)}...")
 
     @property
     def elapsed(self) -> float:
@@ -62,6 +64,9 @@ class Stage:
             self._bar.update(n)
 
     def close(self, completed: bool = True) -> None:
+        if self.name not in self.progress._open:
+            return  # closed already
+        self.progress._open.discard(self.name)
         t = self.progress.timings
         t[self.name] = t.get(self.name, 0.0) + self.elapsed
         if self._bar is not None:
@@ -78,6 +83,22 @@ class Stage:
         self.close(completed=exc_type is None)
 
 
+class _Within(Stage):
+    """A batch inside an open stage: that stage does the counting (in its
+    own units) and the timing; this one only passes."""
+
+    def __init__(self, progress: Progress, name: str, total: int, unit: str = "task") -> None:
+        self.progress, self.name, self.total, self.done = progress, name, int(total), 0
+        self._start = time.perf_counter()
+        self._bar = None
+
+    def advance(self, n: int = 1, *, part: str | None = None, seconds: float = 0.0) -> None:
+        self.done += n
+
+    def close(self, completed: bool = True) -> None:
+        pass
+
+
 class Progress:
     """Where progress goes: ``stream`` (stderr), live on a terminal unless
     ``live`` says otherwise; ``quiet`` shows nothing but still times stages."""
@@ -91,9 +112,15 @@ class Progress:
             live = bool(isatty and isatty())
         self.live = live and not self.quiet
         self.timings: dict[str, float] = {}
+        self._open: set[str] = set()
 
-    def stage(self, name: str, total: int) -> Stage:
-        return Stage(self, name, total)
+    def stage(self, name: str, total: int, unit: str = "task") -> Stage:
+        """A new stage. Stages do not nest: while one is open, the batches
+        run inside it count nothing of their own (its owner counts, e.g. per
+        generation of a genetic algorithm)."""
+        if self._open:
+            return _Within(self, name, total, unit)
+        return Stage(self, name, total, unit)
 
     def message(self, text: str) -> None:
         """One line for the user (kept clear of any live line)."""

@@ -9,9 +9,12 @@ from ._common import (
     PLOT_SUFFIXES,
     add_output_args,
     add_param_args,
+    add_run_args,
     check_output_path,
     params_from_args,
     print_json,
+    runner_from_args,
+    with_timings,
 )
 from ._outputs import save_atomic, write_text_atomic
 
@@ -62,13 +65,12 @@ def register(sub) -> None:
     p.add_argument("--generations", type=_int_at_least("--generations", 1), default=25)
     p.add_argument("--no-ga", action="store_true",
                    help="skip the genetic algorithm: Levenberg-Marquardt from the base set")
-    p.add_argument("--workers", type=_int_at_least("--workers", 1), default=2,
-                   help="processes for the model runs (default 2)")
     p.add_argument("--profile-points", type=_int_at_least("--profile-points", 0), default=9,
                    help="grid of each profile of J (0: no profiles)")
     p.add_argument("--out", metavar="FITTED.toml", help="write the complete fitted set")
     p.add_argument("--table", metavar="FILE.csv", help="write the fitted table as CSV")
     p.add_argument("--profiles-plot", metavar="FILE.png", help="write the profiles of J")
+    add_run_args(p)
     add_output_args(p)
     p.set_defaults(func=run)
 
@@ -84,10 +86,10 @@ def run(args) -> int:
     ga = None if args.no_ga else GAOptions(population=args.population,
                                            generations=args.generations,
                                            parents=max(2, args.population // 3))
-    opts = FitOptions(bounds=args.bounds, ga=ga, workers=args.workers,
-                      profile_points=args.profile_points)
-    result = identify(free, base, args.fit.split(","), onset=onset, options=opts,
-                      seed=args.seed)
+    opts = FitOptions(bounds=args.bounds, ga=ga, profile_points=args.profile_points)
+    with runner_from_args(args) as runner:
+        result = identify(free, base, args.fit.split(","), onset=onset, options=opts,
+                          seed=args.seed, runner=runner)
     if plot is not None:
         save_atomic(plot, result.plot)
     if prof_plot is not None:
@@ -97,7 +99,7 @@ def run(args) -> int:
     if out is not None:
         write_text_atomic(out, result.to_toml())
     if args.json:
-        print_json(result.to_dict())
+        print_json(with_timings(result.to_dict(), runner))
         return 0
     print(result.table())
     print(f"J = {result.J:.4g} m^2 s (base set: {result.J_base:.4g}); residual std "

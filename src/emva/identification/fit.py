@@ -25,6 +25,7 @@ from scipy.optimize import least_squares
 
 from ..errors import DataFileError, EmvaInputError
 from ..params import Params
+from ..runner import Runner
 from .data import FreeRecord, OnsetRecord
 from .model import FreeExperiment, OnsetExperiment
 from .problem import DEFAULT_FIT, START_UNIT, Evaluator, FitSpace, Problem, short
@@ -61,7 +62,7 @@ class FitOptions:
     near-threshold onset runs give the cost) and of the final statistics;
     ``bounds``: search range ``base * [1 - bounds, 1 + bounds]``; ``ga``:
     the global stage (``None`` skips it: the local stage starts from the
-    base set); ``workers``: processes for the global stage and the profiles;
+    base set);
     ``profile_points``: grid of each profile (0 skips the profiles);
     ``rel_tol``: a parameter whose relative standard error exceeds it is
     flagged poorly determined; ``corr_tol``: correlations beyond it are
@@ -72,7 +73,6 @@ class FitOptions:
 
     bounds: float = 0.5
     ga: GAOptions | None = field(default_factory=GAOptions)
-    workers: int = 2
     lm_max_nfev: int = 200
     diff_step: float = 1e-3
     stats_step: float = 1e-4
@@ -118,7 +118,7 @@ def _ga_stage(ev: Evaluator, opts: GAOptions, seed: int | None,
 
     def fitness(_ga: pygad.GA, solutions: np.ndarray, _idx: object) -> list[float]:
         Z = np.atleast_2d(np.asarray(solutions, dtype=float))
-        J = ev.costs(Z)
+        J = ev.costs(Z, stage="genetic algorithm")
         k = int(np.argmin(J))
         if J[k] < best["J"]:  # type: ignore[operator]
             best["J"], best["z"] = float(J[k]), Z[k].copy()
@@ -133,8 +133,12 @@ def _ga_stage(ev: Evaluator, opts: GAOptions, seed: int | None,
         parent_selection_type="tournament", K_tournament=3, crossover_type="scattered",
         mutation_type="random", mutation_by_replacement=True,
         mutation_probability=opts.mutation_probability, keep_elitism=opts.elitism,
-        random_seed=seed, suppress_warnings=True)
-    ga.run()
+        random_seed=seed, suppress_warnings=True,
+        on_generation=lambda _ga: generations.advance())
+    # the stage counts generations; the batches of each run inside it
+    with ev.runner.progress.stage("genetic algorithm", opts.generations,
+                                  "generation") as generations:
+        ga.run()
     return np.asarray(best["z"], dtype=float), float(best["J"])  # type: ignore[arg-type]
 
 
@@ -194,9 +198,14 @@ def identify(
     onset: OnsetRecord | None = None,
     options: FitOptions | None = None,
     seed: int | None = 0,
+    runner: Runner | None = None,
 ) -> Identification:
     """Fit ``fit`` (short names such as ``"Fc"`` or dotted names) of ``base``
-    to the records; returns an :class:`~.result.Identification`."""
+    to the records; returns an :class:`~.result.Identification`.
+
+    The model runs of the genetic algorithm, the Jacobian and the profiles
+    are tasks of ``runner`` (default: here); the result does not depend on it.
+    """
     opts = options or FitOptions()
     started = time.perf_counter()
     space = FitSpace.around(base, fit, opts.bounds)
@@ -207,7 +216,8 @@ def identify(
     if free is not None and onset is not None:
         # the free response alone first: its optimum seeds the joint search, whose
         # cost (dominated by the onset runs) has local minima trading Fc, b for Fs, vs
-        alone = identify(free, base, fit, options=replace(opts, profile_points=0), seed=seed)
+        alone = identify(free, base, fit, options=replace(opts, profile_points=0), seed=seed,
+                         runner=runner)
         starts.append(space.z_of([alone.fitted[short(n)].value for n in space.names]))
         prior_runs = alone.model_runs
         stages.append(StageReport("free response alone", alone.J, alone.model_runs,
@@ -216,7 +226,7 @@ def identify(
     if bracket is not None:
         starts.extend(_bracket_starts(space, bracket,
                                       starts[0] if starts else np.zeros(space.size)))
-    with Evaluator(problem, opts.workers) as ev:
+    with Evaluator(problem, runner) as ev:
         ev.extra_runs += prior_runs
         J_base = problem.data_cost(ev.residuals(z_base))
         z_start, J_start = z_base, J_base
@@ -230,7 +240,9 @@ def identify(
             stages.append(StageReport("genetic algorithm", J_start, ev.model_runs - n0,
                                       time.perf_counter() - t0, "best of the population"))
         t0, n0 = time.perf_counter(), ev.model_runs
-        z_hat, u_hat, sol = _lm_stage(ev, z_start, opts)
+        with ev.runner.progress.stage("local fit", 1, "fit") as local:
+            z_hat, u_hat, sol = _lm_stage(ev, z_start, opts)
+            local.advance()
         if 2 * sol.cost > J_start:  # never worse than where the local stage started
             z_hat, u_hat = z_start, np.zeros(problem.n_starts)
         r_hat = ev.residuals(z_hat, u_hat)

@@ -8,17 +8,14 @@ Fc`` (the parameter set forbids static friction below Coulomb friction).
 The local stage works in ``y`` with ``z = mid + half sin(y)``, so that the
 unbounded Levenberg-Marquardt method stays in the box.
 
-:class:`Evaluator` evaluates many trial points, in worker processes when
-``workers > 1``; each worker receives the problem once.
+:class:`Evaluator` evaluates many trial points as tasks of a runner
+(:mod:`emva.runner`); each task carries the problem and a share of the points.
 """
 
 from __future__ import annotations
 
 import math
-import multiprocessing
-import os
 from collections.abc import Callable, Iterable, Sequence
-from concurrent.futures import Executor, ProcessPoolExecutor
 from dataclasses import dataclass
 from typing import Any
 
@@ -26,6 +23,7 @@ import numpy as np
 
 from ..errors import EmvaInputError
 from ..params import SCHEMA, Params
+from ..runner import Runner, serial
 from .model import FreeExperiment, OnsetExperiment
 
 __all__ = ["FitSpace", "Problem", "Evaluator", "resolve_names", "DEFAULT_FIT", "START_UNIT"]
@@ -216,18 +214,10 @@ class Problem:
         return self.data_cost(self.residuals(z))
 
 
-# -- evaluation in worker processes ---------------------------------------------
-_WORKER_PROBLEM: Problem | None = None
-
-
-def _init_worker(problem: Problem) -> None:
-    global _WORKER_PROBLEM
-    _WORKER_PROBLEM = problem
-
-
-def _worker_call(func: Callable[[Problem, Any], Any], items: list[Any]) -> list[Any]:
-    assert _WORKER_PROBLEM is not None
-    return [func(_WORKER_PROBLEM, item) for item in items]
+# -- evaluation as tasks of a runner ----------------------------------------------
+def _problem_call(task: tuple) -> list[Any]:
+    func, problem, items = task
+    return [func(problem, item) for item in items]
 
 
 def _costs(problem: Problem, z: np.ndarray) -> float:
@@ -237,32 +227,21 @@ def _costs(problem: Problem, z: np.ndarray) -> float:
 class Evaluator:
     """Evaluates trial points of a problem, counting model runs.
 
-    Use as a context manager; with ``workers > 1`` a pool of processes is
-    started once and shared by every stage (genetic algorithm, profiles).
+    Batches of points are tasks of ``runner`` (default: here), which keeps
+    its workers for every stage (genetic algorithm, Jacobian, profiles).
     """
 
-    def __init__(self, problem: Problem, workers: int = 1) -> None:
-        if workers < 1:
-            raise EmvaInputError(f"--workers {workers}: expected at least 1")
+    def __init__(self, problem: Problem, runner: Runner | None = None) -> None:
         self.problem = problem
-        self.workers = min(int(workers), os.cpu_count() or 1)
+        self.runner = serial(runner)
         self.evaluations = 0
         self.extra_runs = 0
-        self._pool: Executor | None = None
 
     def __enter__(self) -> Evaluator:
-        if self.workers > 1:
-            methods = multiprocessing.get_all_start_methods()
-            ctx = multiprocessing.get_context("fork" if "fork" in methods else None)
-            self._pool = ProcessPoolExecutor(self.workers, mp_context=ctx,
-                                             initializer=_init_worker,
-                                             initargs=(self.problem,))
         return self
 
     def __exit__(self, *exc: object) -> None:
-        if self._pool is not None:
-            self._pool.shutdown(wait=True, cancel_futures=True)
-            self._pool = None
+        pass
 
     @property
     def model_runs(self) -> int:
@@ -273,24 +252,25 @@ class Evaluator:
         return self.problem.residuals(z, u)
 
     def map(self, func: Callable[[Problem, Any], Any], items: Sequence[Any],
-            evaluations_each: Callable[[Any], int] | None = None) -> list[Any]:
-        """``[func(problem, item) for item in items]``, split over the workers.
+            evaluations_each: Callable[[Any], int] | None = None, *,
+            stage: str = "evaluations", tasks: int | None = None) -> list[Any]:
+        """``[func(problem, item) for item in items]`` in ``tasks`` batches
+        (default: one per worker), a stage of the runner.
 
         ``evaluations_each(result)`` tells how many cost evaluations one call
         made (default 1), for the run count.
         """
         items = list(items)
-        if self._pool is None or len(items) < 2:
-            results = [func(self.problem, it) for it in items]
-        else:
-            chunks = [items[i::self.workers] for i in range(self.workers)]
-            parts = list(self._pool.map(_worker_call, [func] * len(chunks), chunks))
-            results = [None] * len(items)
-            for i, part in enumerate(parts):
-                results[i::self.workers] = part
+        n = max(1, min(len(items), tasks or self.runner.workers))
+        chunks = [items[i::n] for i in range(n)]
+        parts = self.runner.map(_problem_call, [(func, self.problem, c) for c in chunks],
+                                stage=stage)
+        results: list[Any] = [None] * len(items)
+        for i, part in enumerate(parts):
+            results[i::n] = part
         count = evaluations_each or (lambda _r: 1)
         self.evaluations += sum(count(r) for r in results)
         return results
 
-    def costs(self, Z: np.ndarray) -> np.ndarray:
-        return np.asarray(self.map(_costs, list(np.atleast_2d(Z))), dtype=float)
+    def costs(self, Z: np.ndarray, *, stage: str = "evaluations") -> np.ndarray:
+        return np.asarray(self.map(_costs, list(np.atleast_2d(Z)), stage=stage), dtype=float)

@@ -50,14 +50,14 @@ def jacobian(ev: Evaluator, z: np.ndarray, u: np.ndarray, step: float = 1e-4,
             zz = z.copy()
             zz[i] += sgn * step
             pts.append((zz, u))
-    cols = ev.map(_residuals, pts)
+    cols = ev.map(_residuals, pts, stage="jacobian")
     R = u.size
     G = np.zeros((problem.n_residuals + R, z.size + R))
     for i in range(z.size):
         G[:, i] = (cols[2 * i] - cols[2 * i + 1]) / (2 * step)
     slices = problem.run_slices()
     runs = ev.map(_run_residuals, [(z, k, float(u[k]), step_u) for k in range(R)],
-                  evaluations_each=lambda _r: 0)
+                  evaluations_each=lambda _r: 0, stage="jacobian")
     ev.extra_runs += 2 * R
     for k, (plus, base) in enumerate(runs):
         G[slices[k], z.size + k] = (plus - base) / (2 * step_u)
@@ -185,7 +185,9 @@ def profiles(ev: Evaluator, z_hat: np.ndarray, u_hat: np.ndarray, J_min: float, 
         for zi in grid:
             tasks.append((i, float(zi), z_hat, u_hat, max_nfev))
             index.append(i)
-    results = ev.map(_profile_point, tasks, evaluations_each=lambda r: r[2])
+    # one task per point: each is a local fit of its own
+    results = ev.map(_profile_point, tasks, evaluations_each=lambda r: r[2], stage="profiles",
+                     tasks=len(tasks))
     out = []
     thr = CHI2_95 * s2
     for i, name in enumerate(space.names):

@@ -276,7 +276,7 @@ def compute_validation(params: Params, settings: dict) -> SectionOutput:
     record = synth_free(truth, seed=1)
     ga = GAOptions(**settings["ga"])
     fit = identify(record, params, ("Fc", "Fs", "vs", "b"),
-                   options=FitOptions(ga=ga, workers=1, profile_points=settings["profile"]),
+                   options=FitOptions(ga=ga, profile_points=settings["profile"]),
                    seed=1)
     out.figures.append(Figure("fig2_identification", "Fig. 2: synthetic bench record (5 um "
                               "noise, 50 kHz) against the identified model", fit.plot()))
