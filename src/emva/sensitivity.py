@@ -32,6 +32,7 @@ import numpy as np
 from .control import OPEN_LOOP
 from .errors import EmvaInputError
 from .params import Params
+from .runner import Runner, serial
 from .simulate import Plant, Trajectory, simulate
 
 __all__ = ["DEFAULT_NAMES", "FRICTION_NAMES", "SensitivityResult", "SobolResult",
@@ -190,25 +191,41 @@ class SensitivityResult:
         return plot_sensitivity(self, path)
 
 
+def _index_chunk(task: tuple) -> list[float]:
+    params, factor_sets, nominal, t_end, rate = task
+    return [sensitivity_index(nominal, free_response(_perturbed(params, f), t_end=t_end,
+                                                     rate=rate)) for f in factor_sets]
+
+
+#: perturbed runs per task (each a few milliseconds)
+_CHUNK = 16
+
+
+def _indices(params: Params, factor_sets: list[dict[str, float]], nominal: Trajectory,
+             t_end: float, rate: float, runner: Runner | None, stage: str) -> np.ndarray:
+    """Index (6) of each perturbation, in chunks as tasks of ``runner``."""
+    tasks = [(params, factor_sets[i:i + _CHUNK], nominal, t_end, rate)
+             for i in range(0, len(factor_sets), _CHUNK)]
+    parts = serial(runner).map(_index_chunk, tasks, stage=stage)
+    return np.asarray([v for part in parts for v in part], dtype=float)
+
+
 def one_at_a_time(params: Params, names: Sequence[str] = DEFAULT_NAMES, *,
                   range_: float = 0.2, steps: int = 9, t_end: float | None = None,
-                  rate: float = 10_000.0) -> SensitivityResult:
-    """Index (6) for each parameter varied alone over ``1 + linspace(-range, range, steps)``."""
+                  rate: float = 10_000.0, runner: Runner | None = None) -> SensitivityResult:
+    """Index (6) for each parameter varied alone over ``1 + linspace(-range, range, steps)``;
+    the runs are tasks of ``runner`` (default: here)."""
     _check(range_, steps)
     nominal = free_response(params, t_end=t_end, rate=rate)
     t_end = float(nominal.t[-1])
     deltas = np.linspace(-range_, range_, steps)
-    index: dict[str, np.ndarray] = {}
-    runs = 1
-    for name in names:
-        vals = np.zeros(steps)
-        for j, d in enumerate(deltas):
-            if d == 0:
-                continue
-            pert = free_response(_perturbed(params, {name: 1 + d}), t_end=t_end, rate=rate)
-            vals[j] = sensitivity_index(nominal, pert)
-            runs += 1
-        index[name] = vals
+    cells = [(name, j) for name in names for j, d in enumerate(deltas) if d != 0]
+    values = _indices(params, [{name: 1 + float(deltas[j])} for name, j in cells], nominal,
+                      t_end, rate, runner, "one at a time")
+    index: dict[str, np.ndarray] = {name: np.zeros(steps) for name in names}
+    for (name, j), v in zip(cells, values, strict=True):
+        index[name][j] = v
+    runs = 1 + len(cells)
     return SensitivityResult(params, tuple(names), deltas, index, nominal, model_runs=runs,
                              settings={"range": range_, "steps": steps, "t_end": t_end,
                                        "rate": rate})
@@ -229,9 +246,10 @@ def all_together(params: Params, names: Sequence[str] = FRICTION_NAMES, *,
 
 def sobol(params: Params, names: Sequence[str] = DEFAULT_NAMES, *, range_: float = 0.2,
           n_base: int = 256, t_end: float | None = None, rate: float = 10_000.0,
-          seed: int | None = 0) -> SobolResult:
+          seed: int | None = 0, runner: Runner | None = None) -> SobolResult:
     """Sobol indices (SALib, Saltelli sampling) of index (6) over the box
-    ``params * [1 - range, 1 + range]``; ``n_base`` is a power of two."""
+    ``params * [1 - range, 1 + range]``; ``n_base`` is a power of two. The
+    runs are tasks of ``runner`` (default: here)."""
     from SALib.analyze import sobol as sobol_analyze
     from SALib.sample import sobol as sobol_sample
 
@@ -243,9 +261,8 @@ def sobol(params: Params, names: Sequence[str] = DEFAULT_NAMES, *, range_: float
     X = sobol_sample.sample(problem, n_base, calc_second_order=False, seed=seed)
     nominal = free_response(params, t_end=t_end, rate=rate)
     t_end = float(nominal.t[-1])
-    Y = np.array([sensitivity_index(nominal, free_response(
-        _perturbed(params, dict(zip(names, row, strict=True))), t_end=t_end, rate=rate))
-        for row in X])
+    Y = _indices(params, [{n: float(v) for n, v in zip(names, row, strict=True)} for row in X],
+                 nominal, t_end, rate, runner, "sobol")
     Si = sobol_analyze.analyze(problem, Y, calc_second_order=False, seed=seed)
     return SobolResult(names, np.asarray(Si["S1"]), np.asarray(Si["ST"]),
                        np.asarray(Si["S1_conf"]), np.asarray(Si["ST_conf"]), n_base,
@@ -255,15 +272,16 @@ def sobol(params: Params, names: Sequence[str] = DEFAULT_NAMES, *, range_: float
 def sensitivity_analysis(params: Params, names: Sequence[str] = DEFAULT_NAMES, *,
                 range_: float = 0.2, steps: int = 9, together: Sequence[str] = FRICTION_NAMES,
                 sobol_n: int = 0, t_end: float | None = None, rate: float = 10_000.0,
-                seed: int | None = 0) -> SensitivityResult:
+                seed: int | None = 0, runner: Runner | None = None) -> SensitivityResult:
     """One-at-a-time indices, the all-together responses and, with
     ``sobol_n > 0``, Sobol indices: everything ``emva sensitivity`` reports."""
-    res = one_at_a_time(params, names, range_=range_, steps=steps, t_end=t_end, rate=rate)
+    res = one_at_a_time(params, names, range_=range_, steps=steps, t_end=t_end, rate=rate,
+                        runner=runner)
     t_end = res.settings["t_end"]
     tog = all_together(params, together, range_=range_, t_end=t_end, rate=rate) \
         if together else None
     sob = sobol(params, names, range_=range_, n_base=sobol_n, t_end=t_end, rate=rate,
-                seed=seed) if sobol_n else None
+                seed=seed, runner=runner) if sobol_n else None
     runs = res.model_runs + (2 if tog else 0) + (sob.model_runs if sob else 0)
     settings = dict(res.settings, together=[_short(n) for n in together], sobol_n=sobol_n)
     return SensitivityResult(params, res.names, res.deltas, res.index, res.nominal, tog, sob,

@@ -10,10 +10,13 @@ from ._common import (
     PLOT_SUFFIXES,
     add_output_args,
     add_param_args,
+    add_run_args,
     check_output_path,
     params_from_args,
     positive_float,
     print_json,
+    runner_from_args,
+    with_timings,
 )
 from ._outputs import save_atomic
 
@@ -67,6 +70,7 @@ def register(sub) -> None:
                    help="samples per second of the compared responses, default 10000")
     p.add_argument("--seed", type=int, default=0, help="seed of the Sobol sampling")
     p.add_argument("--out", metavar="FILE.csv", help="write the index table as CSV")
+    add_run_args(p)
     add_output_args(p)
     p.set_defaults(func=run)
 
@@ -77,15 +81,16 @@ def run(args) -> int:
     out = check_output_path(args.out, (".csv",), "--out")
     names = resolve_names(args.names.split(","), "--names")
     together = resolve_names(args.together.split(","), "--together")
-    res = sensitivity_analysis(params, names, range_=args.range, steps=args.steps,
-                               together=together, sobol_n=args.sobol, t_end=args.t_end,
-                               rate=args.rate, seed=args.seed)
+    with runner_from_args(args) as runner:
+        res = sensitivity_analysis(params, names, range_=args.range, steps=args.steps,
+                                   together=together, sobol_n=args.sobol, t_end=args.t_end,
+                                   rate=args.rate, seed=args.seed, runner=runner)
     if plot is not None:
         save_atomic(plot, res.plot)
     if out is not None:
         res.to_csv(out)
     if args.json:
-        print_json(res.to_dict())
+        print_json(with_timings(res.to_dict(), runner))
         return 0
     print(f"index (6) in % over {res.settings['t_end'] * 1e3:.1f} ms of free oscillation")
     print(res.table())
