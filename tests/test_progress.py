@@ -38,10 +38,13 @@ def test_counts_and_plain_lines_from_a_fake_runner():
     assert seen == [3, 2, 1, 0]
     lines = stream.getvalue().splitlines()
     assert lines[0] == "[scan] 3 tasks..."
-    assert re.fullmatch(r"\[scan\] 3/3 done in \d+\.\d s", lines[1])
-    assert lines[2] == "[bisection] 4 tasks..."
-    assert re.fullmatch(r"\[bisection\] 4/4 done in \d+\.\d s", lines[3])
-    assert len(lines) == 4
+    # tasks finish in reverse: the last "x" ends part x after y has ended
+    assert re.fullmatch(r"\[scan\] y: done at \d+\.\d s", lines[1])
+    assert re.fullmatch(r"\[scan\] x: done at \d+\.\d s", lines[2])
+    assert re.fullmatch(r"\[scan\] 3/3 done in \d+\.\d s", lines[3])
+    assert lines[4] == "[bisection] 4 tasks..."
+    assert re.fullmatch(r"\[bisection\] 4/4 done in \d+\.\d s", lines[5])
+    assert len(lines) == 6
     t = progress.timings
     assert set(t) == {"scan", "bisection", "x", "y"}
     assert t["x"] == pytest.approx(1.0) and t["y"] == pytest.approx(0.5)

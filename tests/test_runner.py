@@ -76,7 +76,7 @@ def test_dask_cluster_matches_serial(serial):
     _same(serial.table, par.table)
     assert study.diagrams[0].landmarks["hopf"].K == 13.9
     # progress counted from the completed futures: every stage timed
-    assert {"sweeps", "bifurcation", "return map and landmarks", "tasks"} <= set(
+    assert {"sweeps", "bifurcation", "return map/landmarks", "tasks"} <= set(
         progress.timings)
 
 

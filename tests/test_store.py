@@ -82,7 +82,7 @@ def test_bifurcation_sweeps_resume_from_the_store(tmp_path):
     again = bifurcation_analysis(params, sweep=sweep, orbits=orbits, store=path,
                                  runner=SerialRunner(progress))
     assert "sweeps" not in progress.timings  # no sweep was run again
-    assert "return map and landmarks" in progress.timings
+    assert "return map/landmarks" in progress.timings
     assert again.to_dict() == first.to_dict()
     # other sweep options: the store starts over
     progress = Progress(quiet=True)

@@ -14,9 +14,15 @@ from __future__ import annotations
 import os
 import sys
 import time
+from collections.abc import Sequence
 from typing import TextIO
 
 __all__ = ["Progress", "Stage"]
+
+
+#: the live line: no bar graphic, so the parts fit on an 80-column terminal
+_LIVE_FORMAT = ("{desc}: {percentage:3.0f}% {n_fmt}/{total_fmt} {unit}s "
+                "[{elapsed}<{remaining}]{postfix}")
 
 
 def _width(stream: TextIO) -> int:
@@ -27,14 +33,21 @@ def _width(stream: TextIO) -> int:
 
 
 class Stage:
-    """One named batch of ``total`` tasks (or other ``unit``); use as a
-    context manager."""
+    """One named batch of ``total`` tasks (or other ``unit``); ``parts``
+    optionally names the sub-stage of each task (the live line shows how
+    far each is, the plain lines say when each ends). Use as a context
+    manager."""
 
-    def __init__(self, progress: Progress, name: str, total: int, unit: str = "task") -> None:
+    def __init__(self, progress: Progress, name: str, total: int, unit: str = "task",
+                 parts: Sequence[str] | None = None) -> None:
         self.progress = progress
         self.name = name
         self.total = int(total)
         self.done = 0
+        self._left: dict[str, int] = {}
+        for p in parts or ():
+            self._left[p] = self._left.get(p, 0) + 1
+        self._part_total = dict(self._left)
         self._start = time.perf_counter()
         self._bar = None
         progress._open.add(name)
@@ -45,7 +58,8 @@ class Stage:
             sized = _width(progress.stream) > 0
             self._bar = tqdm(total=self.total, desc=name, file=progress.stream, unit=unit,
                              leave=True, dynamic_ncols=sized, ncols=None if sized else 80,
-                             nrows=None if sized else 24, mininterval=0.2)
+                             nrows=None if sized else 24, mininterval=0.2,
+                             bar_format=_LIVE_FORMAT)
         elif not progress.quiet:
             progress.message(f"[{name}] {self.total} {unit}{'s' * (self.total != 1)}...")
 
@@ -60,7 +74,16 @@ class Stage:
         if part is not None:
             t = self.progress.timings
             t[part] = t.get(part, 0.0) + seconds
+            if part in self._left:
+                self._left[part] -= n
+                if self._left[part] <= 0 and self._bar is None and not self.progress.quiet:
+                    self.progress.message(f"[{self.name}] {part}: done at "
+                                          f"{self.elapsed:.1f} s")
         if self._bar is not None:
+            if self._left:
+                self._bar.set_postfix_str(", ".join(
+                    f"{p} {self._part_total[p] - max(k, 0)}/{self._part_total[p]}"
+                    for p, k in self._left.items()), refresh=False)
             self._bar.update(n)
 
     def close(self, completed: bool = True) -> None:
@@ -87,7 +110,8 @@ class _Within(Stage):
     """A batch inside an open stage: that stage does the counting (in its
     own units) and the timing; this one only passes."""
 
-    def __init__(self, progress: Progress, name: str, total: int, unit: str = "task") -> None:
+    def __init__(self, progress: Progress, name: str, total: int, unit: str = "task",
+                 parts: Sequence[str] | None = None) -> None:
         self.progress, self.name, self.total, self.done = progress, name, int(total), 0
         self._start = time.perf_counter()
         self._bar = None
@@ -114,13 +138,14 @@ class Progress:
         self.timings: dict[str, float] = {}
         self._open: set[str] = set()
 
-    def stage(self, name: str, total: int, unit: str = "task") -> Stage:
+    def stage(self, name: str, total: int, unit: str = "task",
+              parts: Sequence[str] | None = None) -> Stage:
         """A new stage. Stages do not nest: while one is open, the batches
         run inside it count nothing of their own (its owner counts, e.g. per
         generation of a genetic algorithm)."""
         if self._open:
-            return _Within(self, name, total, unit)
-        return Stage(self, name, total, unit)
+            return _Within(self, name, total, unit, parts)
+        return Stage(self, name, total, unit, parts)
 
     def message(self, text: str) -> None:
         """One line for the user (kept clear of any live line)."""

@@ -232,7 +232,7 @@ def bifurcation_analysis(params: Params, *, imax: list[float] | None = None,
     """Sweeps (``sweep=None`` skips them) and orbits for each current limit.
 
     All are tasks of ``runner`` (default: here), one stage whose parts are
-    ``sweeps`` and ``return map and landmarks``. With ``store`` (a
+    ``sweeps`` and ``return map/landmarks``. With ``store`` (a
     ``.parquet`` path) each finished sweep is kept as it completes and the
     file ends as the Poincaré table; a rerun with the same inputs (parameter
     set, current limits, directions, sweep options) loads the finished
@@ -266,7 +266,7 @@ def bifurcation_analysis(params: Params, *, imax: list[float] | None = None,
         if n in done:
             results[j] = _chain_from(done[n], t[0], t[3])
     todo = [j for j, r in enumerate(results) if r is None]
-    parts = ["return map and landmarks" if tasks[j][0] == "orbits" else "sweeps" for j in todo]
+    parts = ["return map/landmarks" if tasks[j][0] == "orbits" else "sweeps" for j in todo]
     for k, result in serial(runner).completed(_task, [tasks[j] for j in todo],
                                               stage="bifurcation", parts=parts):
         j = todo[k]
