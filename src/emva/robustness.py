@@ -312,7 +312,10 @@ def _run_chunk(args: tuple) -> tuple[np.ndarray, np.ndarray]:
 def _run_key(params: Params, dists: list[Distribution], gains: np.ndarray, samples: int,
              seed: int, target: str, chunk: int) -> dict:
     """The inputs that define a Monte Carlo run (a resumed run must match)."""
-    return {"kind": "monte_carlo", "params": params.digest(), "seed": int(seed),
+    from . import __version__
+
+    return {"kind": "monte_carlo", "version": __version__, "params": params.digest(),
+            "seed": int(seed),
             "samples": int(samples), "chunk": int(chunk), "target": target,
             "gains": [float(k) for k in gains],
             "distributions": [[d.key, d.kind, d.a, d.b] for d in dists]}

@@ -257,7 +257,10 @@ def bifurcation_analysis(params: Params, *, imax: list[float] | None = None,
     done: dict[str, Chunk] = {}
     names = [f"{t[0]}-{t[3]:g}A" for t in tasks]
     if store is not None and sweep is not None:
-        kept = ChunkStore(store, {"kind": "bifurcation_sweeps", "params": params.digest(),
+        from .. import __version__
+
+        kept = ChunkStore(store, {"kind": "bifurcation_sweeps", "version": __version__,
+                                  "params": params.digest(),
                                   "imax": imaxes, "directions": list(directions),
                                   "sweep": dataclasses.asdict(sweep)})
         done = kept.load()
