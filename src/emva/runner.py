@@ -59,13 +59,17 @@ class _Timed:
 def _ignore_sigint() -> None:
     """Worker start-up: the parent handles Ctrl-C and terminates the workers."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+    if hasattr(signal, "pthread_sigmask"):
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
 
 
 @contextmanager
 def _sigint_blocked():
     """Hold SIGINT while workers are forked, so none is born with the default
     handler; a Ctrl-C meanwhile is delivered here right after."""
+    if not hasattr(signal, "pthread_sigmask"):  # pragma: no cover - not POSIX
+        yield
+        return
     old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
     try:
         yield
@@ -210,6 +214,9 @@ class LocalRunner(Runner):
             return
         with _shielded():
             procs = list((getattr(pool, "_processes", None) or {}).values())
+            # shutdown() forgets the manager thread: keep it to join it below,
+            # so that it has closed its pipes before the interpreter exits
+            manager = getattr(pool, "_executor_manager_thread", None)
             pool.shutdown(wait=False, cancel_futures=True)
             for p in procs:
                 p.terminate()
@@ -218,9 +225,8 @@ class LocalRunner(Runner):
                 if p.is_alive():  # pragma: no cover - SIGTERM ignored
                     p.kill()
                     p.join(timeout=1.0)
-            manager = getattr(pool, "_executor_manager_thread", None)
             if manager is not None:
-                manager.join(timeout=2.0)
+                manager.join(timeout=3.0)
 
 
 class DaskRunner(Runner):
