@@ -82,8 +82,13 @@ def run(args) -> int:
     with runner_from_args(args) as runner:
         study = bifurcation_analysis(params, imax=args.imax, directions=directions,
                                      sweep=sweep, orbits=orbits, runner=runner, store=store)
-    bench = [compare_diagrams(d.params, d.table, directions, sweep, imax=d.imax)
-             for d in study.diagrams] if args.digital else []
+    bench = []
+    if args.digital:
+        with runner.progress.stage("digital sweeps", len(study.diagrams), "diagram") as st:
+            for d in study.diagrams:
+                bench.append(compare_diagrams(d.params, d.table, directions, sweep,
+                                              imax=d.imax))
+                st.advance()
     if out is not None:
         if store is None:  # the Parquet store is written as the sweeps finish
             study.write(out)

@@ -49,8 +49,10 @@ def run(args) -> int:
     orbits = None
     with runner_from_args(args) as runner:
         if not args.no_cycles:
-            orbits = analyse_orbits(params, OrbitOptions(kmax=max(30.0, max(args.K) + 1.0),
-                                                         describing_points=10))
+            with runner.progress.stage("return map", 1, "analysis") as st:
+                orbits = analyse_orbits(params, OrbitOptions(
+                    kmax=max(30.0, max(args.K) + 1.0), describing_points=10))
+                st.advance()
         portraits = phase_portraits(params, args.K, t_end=args.t_end, samples=args.samples,
                                     orbits=orbits, runner=runner)
     if out is not None:
