@@ -92,3 +92,34 @@ def test_runner_choices():
         DaskRunner("tcp://127.0.0.1:1", timeout=1)
     with pytest.raises(EmvaInputError, match="cannot connect"):
         DaskRunner("not an address", timeout=1)
+
+
+@pytest.mark.parametrize("command", [
+    ["keyon", "--K", "20", "21"], ["tune", "--imax", "18"], ["bifurcation", "--no-sweep"],
+    ["portrait", "--K", "20"], ["robustness", "corners"], ["sensitivity"],
+    ["report", "--quick"], ["identify", "free.csv"],
+])
+@pytest.mark.parametrize("workers", ["0", "-2"])
+def test_workers_below_one_is_one_line_and_exit_2(command, workers, capsys):
+    from emva.cli import main
+
+    with pytest.raises(SystemExit) as exc:
+        main([*command, "--workers", workers])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--workers" in err[0] and "at least 1" in err[0]
+
+
+def test_an_unreachable_scheduler_is_one_line_before_any_work(tmp_path, capsys):
+    from emva.cli import main
+
+    dist = tmp_path / "d.toml"
+    dist.write_text("[friction.Fc]\ndist = 'uniform'\nrel = 0.2\n")
+    out = tmp_path / "mc.parquet"
+    assert main(["robustness", "montecarlo", str(dist), "--scheduler", "tcp://127.0.0.1:1",
+                 "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [err[0]] and err[0].startswith("emva: error: --scheduler tcp://127.0.0.1:1")
+    assert not out.exists() and not (tmp_path / "mc.parquet.partial").exists()
+    assert main(["bifurcation", "--no-sweep", "--scheduler", "nonsense"]) == 2
+    assert "--scheduler nonsense: cannot connect" in capsys.readouterr().err
