@@ -123,3 +123,36 @@ def test_an_unreachable_scheduler_is_one_line_before_any_work(tmp_path, capsys):
     assert not out.exists() and not (tmp_path / "mc.parquet.partial").exists()
     assert main(["bifurcation", "--no-sweep", "--scheduler", "nonsense"]) == 2
     assert "--scheduler nonsense: cannot connect" in capsys.readouterr().err
+
+
+def _slow(x: int) -> int:
+    import time
+
+    time.sleep(0.2)
+    return x
+
+
+def test_dask_counts_completed_futures_and_an_interrupt_cancels_the_rest():
+    import io
+
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster:
+        stream = io.StringIO()
+        with make_runner(scheduler=cluster.scheduler_address,
+                         progress=Progress(stream)) as runner:
+            assert runner.map(_square, range(6), stage="squares") == [i * i for i in range(6)]
+        assert "[squares] 6/6 done" in stream.getvalue()
+        runner = make_runner(scheduler=cluster.scheduler_address)
+        with pytest.raises(KeyboardInterrupt), runner:
+            for _ in runner.completed(_slow, range(40)):
+                raise KeyboardInterrupt
+        assert runner._client is None  # closed
+        client = distributed.Client(cluster.scheduler_address)
+        try:
+            # the 39 pending tasks were cancelled, not left to run
+            processing = client.run_on_scheduler(lambda dask_scheduler: len(
+                [t for t in dask_scheduler.tasks.values() if t.state != "released"]))
+            assert processing == 0
+        finally:
+            client.close()
