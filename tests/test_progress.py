@@ -126,3 +126,10 @@ def test_live_line_under_a_pseudo_terminal():
     states = re.findall(r"return map:.*?(\d)/4", text)
     assert len(set(states)) >= 3 and states[-1] == "4"  # it updates, then ends complete
     assert re.search(r"\d\d:\d\d<\d\d:\d\d", text)  # elapsed < time left
+
+
+def test_an_empty_batch_shows_no_stage():
+    stream = io.StringIO()
+    runner = FakeRunner(Progress(stream))
+    assert runner.map(str, [], stage="bisection") == []
+    assert stream.getvalue() == "" and runner.timings == {}

@@ -114,6 +114,8 @@ class Runner:
         items = list(items)
         if parts is not None and len(parts) != len(items):
             raise ValueError("parts: expected one name per item")
+        if not items:
+            return  # nothing to run: no stage to show
         with self.progress.stage(stage or "tasks", len(items), parts=parts) as bar:
             for i, seconds, result in self._run(_Timed(fn), items):
                 bar.advance(part=parts[i] if parts is not None else None, seconds=seconds)
