@@ -25,6 +25,10 @@ _LIVE_FORMAT = ("{desc}: {percentage:3.0f}% {n_fmt}/{total_fmt} {unit}s "
                 "[{elapsed}<{remaining}]{postfix}")
 
 
+#: seconds before a live line appears: a stage quicker than that shows nothing
+_LIVE_DELAY = 0.5
+
+
 def _width(stream: TextIO) -> int:
     try:
         return os.get_terminal_size(stream.fileno()).columns
@@ -59,7 +63,7 @@ class Stage:
             self._bar = tqdm(total=self.total, desc=name, file=progress.stream, unit=unit,
                              leave=True, dynamic_ncols=sized, ncols=None if sized else 80,
                              nrows=None if sized else 24, mininterval=0.2,
-                             bar_format=_LIVE_FORMAT)
+                             bar_format=_LIVE_FORMAT, delay=_LIVE_DELAY)
         elif not progress.quiet:
             progress.message(f"[{name}] {self.total} {unit}{'s' * (self.total != 1)}...")
 
