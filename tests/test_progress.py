@@ -133,3 +133,13 @@ def test_an_empty_batch_shows_no_stage():
     runner = FakeRunner(Progress(stream))
     assert runner.map(str, [], stage="bisection") == []
     assert stream.getvalue() == "" and runner.timings == {}
+
+
+def test_a_live_line_starts_no_thread():
+    import threading
+
+    before = threading.active_count()
+    with Progress(io.StringIO(), live=True).stage("x", 2) as stage:
+        stage.advance()
+        # a second thread would make the runner's pool start by forkserver
+        assert threading.active_count() == before

@@ -58,6 +58,9 @@ class Stage:
         if progress.live:
             from tqdm import tqdm
 
+            # no monitor thread: while this process runs a single thread the
+            # runner's pool starts by fork (see emva.runner.LocalRunner)
+            tqdm.monitor_interval = 0
             # a terminal that reports no size (0 x 0) would hide the line
             sized = _width(progress.stream) > 0
             self._bar = tqdm(total=self.total, desc=name, file=progress.stream, unit=unit,
