@@ -143,3 +143,11 @@ def test_a_live_line_starts_no_thread():
         stage.advance()
         # a second thread would make the runner's pool start by forkserver
         assert threading.active_count() == before
+
+
+def test_one_part_per_task_adds_no_lines():
+    stream = io.StringIO()
+    progress = Progress(stream)
+    FakeRunner(progress).map(str, range(3), stage="sections", parts=["model", "tuning", "bench"])
+    assert len(stream.getvalue().splitlines()) == 2  # start and end only
+    assert set(progress.timings) == {"sections", "model", "tuning", "bench"}

@@ -52,6 +52,9 @@ class Stage:
         for p in parts or ():
             self._left[p] = self._left.get(p, 0) + 1
         self._part_total = dict(self._left)
+        # parts are shown when they group tasks (a part per task, as the
+        # report's sections, would only repeat the count)
+        self._show_parts = 0 < len(self._left) < self.total
         self._start = time.perf_counter()
         self._bar = None
         progress._open.add(name)
@@ -83,11 +86,12 @@ class Stage:
             t[part] = t.get(part, 0.0) + seconds
             if part in self._left:
                 self._left[part] -= n
-                if self._left[part] <= 0 and self._bar is None and not self.progress.quiet:
+                if (self._left[part] <= 0 and self._show_parts and self._bar is None
+                        and not self.progress.quiet):
                     self.progress.message(f"[{self.name}] {part}: done at "
                                           f"{self.elapsed:.1f} s")
         if self._bar is not None:
-            if self._left:
+            if self._show_parts:
                 self._bar.set_postfix_str(", ".join(
                     f"{p} {self._part_total[p] - max(k, 0)}/{self._part_total[p]}"
                     for p, k in self._left.items()), refresh=False)
