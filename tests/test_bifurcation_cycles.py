@@ -148,3 +148,38 @@ def test_result_objects_draw_themselves(rmap, params, tmp_path):
         assert path.stat().st_size > 10_000, name
     roles = [o.role for o in portrait.orbits]
     assert roles.count("separatrix") == 2 and "stable cycle" in roles
+
+
+def test_describing_function_cycles_match_python_controls_nyquist_intersections(params):
+    import control as ct
+
+    from emva.bifurcation import plant_transfer_function
+
+    K = 8.0
+    est = describing_function_estimate(params, [K])
+    nl = KeyOnFrictionNonlinearity.from_params(params, K)
+    w0 = math.sqrt(K_SPRING / 0.15)
+    V = np.geomspace(1e-4, 2.0, 400)
+    resp = ct.describing_function_response(plant_transfer_function(params), nl, V,
+                                           omega=w0 * np.linspace(0.9, 1.1, 41), refine=True,
+                                           warn_nyquist=False)
+    found = sorted(a for a, _w in resp.intersections)
+    ours = sorted(c.V for c in est.cycles)
+    # every Nyquist intersection is one of the closed form's cycles; python-control's
+    # straight-segment locus misses the inner one, where -1/N passes through infinity
+    assert len(ours) == 2 and found
+    for a in found:
+        assert min(abs(a - v) / v for v in ours) < 1e-3
+
+
+def test_describing_function_without_damping_or_friction():
+    from emva import load_params
+
+    # b = 0 has no resonance peak (G(j w0) infinite): the estimate still answers
+    est = describing_function_estimate(load_params().replace({"friction.b": 0.0}), [8.0])
+    assert [c.stable for c in est.cycles] == [False]
+    free = load_params().replace({"friction.Fc": 0.0, "friction.Fs": 0.0})
+    est = describing_function_estimate(free, [5.0])
+    # pure viscous damping: one stable cycle with velocity amplitude 4 K / (pi b)
+    (cyc,) = est.cycles
+    assert cyc.stable and cyc.V == pytest.approx(4 * 5.0 / (math.pi * 7.5), rel=1e-9)

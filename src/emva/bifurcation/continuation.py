@@ -37,6 +37,7 @@ class ContinuationOptions:
     newton_tol: float = 1e-13
     newton_max_iter: int = 8
     max_turn: float = 0.35
+    xi_min: float = 1e-4
 
     def __post_init__(self) -> None:
         if not 0 < self.ds_min <= self.ds <= self.ds_max:
@@ -52,6 +53,8 @@ class BranchEnd:
 
     ``reason``: ``equilibrium set`` (the orbit next to the last point sticks:
     the cycle runs into the rest set), ``stop`` (it hits a stop: grazing),
+    ``x0`` (the amplitude shrinks below ``xi_min * x_scale``: the cycle is born
+    from, or dies in, the point ``x0``),
     ``k range``, ``max steps`` or ``corrector`` (Newton failed at the
     smallest step). ``K``/``x``: the last point on the branch.
     """
@@ -66,7 +69,8 @@ class CycleBranch:
     """Points ``(K, x)`` of one continued branch of cycles, in arclength order.
 
     ``x_half`` is the turning point on the other side, ``multiplier`` ``P'``;
-    ``folds`` lists ``i`` where a fold lies between points ``i`` and ``i + 1``.
+    ``folds`` lists ``i`` where a fold lies between points ``i`` and ``i + 1``;
+    ``start`` is the index of the cycle the continuation started from.
     """
 
     K: np.ndarray
@@ -78,6 +82,7 @@ class CycleBranch:
     ends: tuple[BranchEnd, BranchEnd]
     folds: tuple[int, ...]
     evaluations: int
+    start: int = 0
 
     @property
     def stable(self) -> np.ndarray:
@@ -165,6 +170,10 @@ class _Tracer:
         z = z_pred.copy()
         tol = self.opts.newton_tol / self.opts.x_scale
         for it in range(1, self.opts.newton_max_iter + 1):
+            if z[0] <= self.opts.xi_min:
+                # the cycle shrinks to x0: past it the iterate would be on the mirror
+                # section, a different branch
+                return None, it, "x0"
             lin = self.lin(z[0], z[1])
             if not lin.defined:
                 return None, it, _failure(lin)
@@ -207,7 +216,8 @@ class _Tracer:
                     why = why or "turn"
             if new is None:
                 if ds <= opts.ds_min:
-                    reason = {"stick": "equilibrium set", "impact": "stop"}.get(why, "corrector")
+                    reason = {"stick": "equilibrium set", "impact": "stop",
+                              "x0": "x0"}.get(why, "corrector")
                     break
                 ds = max(opts.ds_min, 0.5 * ds)
                 continue
@@ -263,4 +273,5 @@ def continue_cycles(rmap: ReturnMap, start: Cycle,
         x_half=np.array([p.lin.point.half.x for p in pts]),
         multiplier=np.array([p.lin.P_x for p in pts]),
         period=np.array([p.lin.point.period for p in pts]),
-        side=rmap.side, ends=ends, folds=folds, evaluations=tracer.evaluations)
+        side=rmap.side, ends=ends, folds=folds, evaluations=tracer.evaluations,
+        start=len(down))

@@ -5,9 +5,9 @@ non-viscous force a function of the velocity only, so the loop is the linear
 plant ``G(s) = s / (m s^2 + b s + k)`` (force to velocity) closed through the
 static nonlinearity ``f(v) = (K - Fc - (Fs - Fc) exp(-|v/vs|^delta)) sgn(v)``.
 One-harmonic balance ``G(jw) N(V) = 1`` for a velocity
-amplitude ``V`` gives the cycles: python-control's
-:func:`control.describing_function_response` finds the intersections of the
-Nyquist curve with ``-1/N`` (its negative-feedback convention takes ``-f``).
+amplitude ``V`` gives the cycles: the intersections of the Nyquist curve with
+``-1/N`` that python-control's :func:`control.describing_function_response`
+finds (its negative-feedback convention takes ``-f``), here in closed form.
 The position amplitude is ``V / w``; a cycle is stable when ``N`` decreases
 with ``V``. The estimate ignores the saturation and the stops and cannot see
 the equilibrium set: compare it with the exact branch of :mod:`.continuation`.
@@ -120,56 +120,49 @@ class DescribingFunctionEstimate:
 
 
 def _balance_gain(params: Params, V: float) -> float:
-    """The gain whose describing function balances the damping at amplitude ``V``
-    (``N_f`` is affine in ``K``, and ``G(j w0) = 1/b`` at the resonance)."""
-    nl = KeyOnFrictionNonlinearity.from_params(params, 0.0)
-    n0 = nl.gain(V)  # gain at K = 0
-    return (params["friction.b"] - n0) * math.pi * V / 4.0
+    """The gain whose describing function balances the damping at amplitude ``V``:
+    ``K = Fc + (Fs - Fc) S(V/vs) / 2 + pi b V / 4`` (``N_f`` is affine in ``K``,
+    and ``G(j w0) = 1/b`` at the resonance)."""
+    f = params.friction
+    stribeck = _stribeck_integral(V / f["vs"], f["delta"]) if f["Fs"] != f["Fc"] else 0.0
+    return f["Fc"] + 0.5 * (f["Fs"] - f["Fc"]) * stribeck + 0.25 * math.pi * f["b"] * V
 
 
 def describing_function_estimate(params: Params, gains, *, amplitudes: int = 240
                                  ) -> DescribingFunctionEstimate:
     """Harmonic-balance cycles at each gain.
 
-    python-control finds where the Nyquist curve of ``G`` meets ``-1/N(V)``
-    (:func:`control.describing_function_response`, amplitudes on a geometric
-    grid, frequencies around the resonance), and the sign changes of
-    ``N_f(V) - b`` on the same grid add the crossings that its straight-segment
-    locus misses where ``-1/N`` passes through infinity (next to the Hopf
-    point). Each crossing is refined by Brent's method on ``N_f(V) = 1/G(j w0)
-    = b`` in its amplitude interval (``G(jw)`` is real only at ``w0``).
+    ``G(jw)`` is real only at the resonance ``w0`` where it is ``1/b``, so the
+    cycles are the amplitudes with ``N_f(V) = b``. ``N_f`` is affine in ``K``:
+    the balancing gain ``K(V)`` is explicit (:func:`_balance_gain`), and the
+    cycles at ``K`` are the roots of ``K(V) = K``, bracketed on a geometric
+    amplitude grid and refined by Brent's method. The same intersections are
+    what python-control's :func:`control.describing_function_response` finds
+    on the Nyquist plot (a test checks it); the closed form also covers
+    ``b = 0`` (no resonance peak: ``G(j w0)`` is infinite) and a friction-free
+    valve. A cycle is stable when ``N_f`` decreases with ``V``.
     """
-    H = plant_transfer_function(params)
     w0 = math.sqrt(params["plant.k"] / params["plant.m"])
-    b = 1.0 / float(np.real(H(1j * w0)))
     span = params["plant.x_max"] - params["plant.x_min"]
     V = np.geomspace(1e-9 * w0 * span, 1.5 * w0 * span, amplitudes)
-    omega = w0 * np.linspace(0.9, 1.1, 41)
+    k_of_v = np.array([_balance_gain(params, v) for v in V])
     cycles: list[DescribingFunctionCycle] = []
     for K in gains:
-        nl = KeyOnFrictionNonlinearity.from_params(params, float(K))
-        resp = ct.describing_function_response(H, nl, V, omega=omega, refine=False,
-                                               warn_nyquist=False)
-        gap = np.array([nl.gain(v) for v in V]) - b
-        brackets = {int(np.clip(np.searchsorted(V, a) - 1, 0, V.size - 2))
-                    for a, _w in (resp.intersections or [])}
-        # -1/N passes through infinity where N changes sign: the straight segments
-        # of python-control's locus miss a crossing next to it; the sign changes of
-        # N(V) - b on the same amplitude grid do not
-        brackets |= {i for i in range(V.size - 1) if gap[i] * gap[i + 1] <= 0}
-        for i in sorted(brackets):
-            if gap[i] * gap[i + 1] > 0:
+        K = float(K)
+        nl = KeyOnFrictionNonlinearity.from_params(params, K)
+        gap = k_of_v - K
+        for i in np.flatnonzero(gap[:-1] * gap[1:] <= 0):
+            if gap[i] == gap[i + 1]:
                 continue
-            a = float(brentq(lambda v, nl=nl: nl.gain(v) - b, V[i], V[i + 1], xtol=1e-16,
-                             rtol=1e-13))
+            a = float(brentq(lambda v, K=K: _balance_gain(params, v) - K, V[i], V[i + 1],
+                             xtol=1e-16, rtol=1e-13))
             slope = nl.gain(a * 1.0001) - nl.gain(a * 0.9999)
-            cycles.append(DescribingFunctionCycle(float(K), a / w0, a, w0, bool(slope < 0.0)))
+            cycles.append(DescribingFunctionCycle(K, a / w0, a, w0, bool(slope < 0.0)))
     # the fold of the estimate: least balancing gain over the amplitude
     res = minimize_scalar(lambda lv: _balance_gain(params, math.exp(lv)),
                           bounds=(math.log(V[0]), math.log(V[-1])), method="bounded",
                           options={"xatol": 1e-10})
     v_fold = math.exp(res.x)
-    # the whole estimate as a curve: N is affine in K, so K(V) is explicit
     vc = np.geomspace(V[0], V[-1], 400)
     kc = np.array([_balance_gain(params, v) for v in vc])
     return DescribingFunctionEstimate(params.x0, tuple(cycles), float(res.fun), v_fold / w0,

@@ -39,7 +39,7 @@ from .equilibria import equilibrium_set
 from .returnmap import ReturnMap
 
 __all__ = ["Landmark", "Region", "locate_fold", "locate_grazing", "locate_hopf",
-           "locate_sliding", "locate_target_entry", "regions_from"]
+           "locate_sliding", "locate_target_entry"]
 
 
 @dataclass(frozen=True)
@@ -66,6 +66,8 @@ class Landmark:
                "method": self.method, "type": self.kind, "converged": self.converged}
         if self.x is not None:
             out["x"] = self.x
+        if self.K is None:
+            out["absent"] = self.method
         out.update(self.details)
         return out
 
@@ -137,23 +139,39 @@ def _edge_grows(maps: tuple[ReturnMap, ReturnMap], K: float, eps: float) -> bool
     return False
 
 
-def locate_sliding(maps: tuple[ReturnMap, ReturnMap], fold: Landmark, hopf: Landmark, *,
-                   tol: float = 1e-5, eps: float = 1e-10) -> Landmark:
-    name, kind = "sliding", "unstable cycle meets the equilibrium set (sliding bifurcation)"
-    if fold.K is None or hopf.K is None or fold.interval is None:
-        return Landmark.not_found(name, kind, "needs the fold and the Hopf point")
-    lo, hi = fold.interval[1], hopf.K - 1e-9
+def locate_sliding(maps: tuple[ReturnMap, ReturnMap], lo: float, hi: float, *,
+                   tol: float = 1e-5, eps: float = 1e-10, stable: bool = False,
+                   fold: Landmark | None = None) -> Landmark:
+    """Where a cycle meets the equilibrium set, bisected on ``[lo, hi]``.
+
+    ``stable=False``: the unstable cycle past the fold slides into the set
+    (the paper's scenario); ``stable=True``: the stable cycle itself is born
+    on the edge of the set (no fold). Either way below the point orbits
+    released just outside the set decay, above it they grow.
+    """
+    name = "sliding"
+    kind = ("stable cycle born on the edge of the equilibrium set (sliding bifurcation)"
+            if stable else "unstable cycle meets the equilibrium set (sliding bifurcation)")
     method = ("bisection on the sign of P(edge + 1e-10 m) - edge for orbits released just "
               "outside either edge of the equilibrium set (sticking counts as decay): below, "
-              "the unstable cycle separates the basins; above, the edge of the set does")
+              + ("orbits next to the set stick; above, they grow into the stable cycle" if stable
+                 else "the unstable cycle separates the basins; above, the edge of the set does"))
+    if not lo < hi:
+        return Landmark.not_found(name, kind, f"empty gain interval [{lo:g}, {hi:g}] N")
     if _edge_grows(maps, lo, eps):
-        return Landmark(name, kind, fold.K, fold.interval, method + "; already past it at the "
-                        "fold", True)
+        if fold is not None and fold.K is not None:
+            return Landmark(name, kind, fold.K, fold.interval, method + "; already past it at "
+                            "the fold", True)
+        return Landmark.not_found(name, kind, method + f": orbits next to the set already grow "
+                                  f"at K = {lo:g} N")
+    if not _edge_grows(maps, hi, eps):
+        return Landmark.not_found(name, kind, method + f": orbits next to the set decay up to "
+                                  f"K = {hi:g} N")
     br = bisect_predicate(lambda K: _edge_grows(maps, K, eps), lo, hi, tol=tol,
                           check_ends=False)
     eq = equilibrium_set(maps[0].params, br.mid, plant=maps[0].plant)
-    return _from_bracket(name, kind, br, method, eq.hi if eq.stable else None,
-                         after_fold=br.mid - fold.K)
+    details = {"after_fold": br.mid - fold.K} if fold is not None and fold.K is not None else {}
+    return _from_bracket(name, kind, br, method, eq.hi if eq.stable else None, **details)
 
 
 # -- Hopf (collapse of the equilibrium set) --------------------------------------------
@@ -212,6 +230,10 @@ def locate_grazing(maps: tuple[ReturnMap, ReturnMap], k_lo: float, k_hi: float, 
     found = []
     for rmap in maps:
         stop = p["plant.x_max"] if rmap.side > 0 else p["plant.x_min"]
+        if _grows_from(rmap, stop, k_lo):
+            found.append((Bracket(k_lo, k_lo, 1, True), stop,
+                          "open" if rmap.side > 0 else "closed"))
+            continue
         br = _threshold_crossing(rmap, stop, k_lo, k_hi, tol)
         if br is not None:
             found.append((br, stop, "open" if rmap.side > 0 else "closed"))
@@ -229,6 +251,12 @@ def locate_target_entry(maps: tuple[ReturnMap, ReturnMap], target: TargetRegion,
     x = target.x_threshold
     method = (f"bisection on K of the sign of P(x) - x at the ellipse's nearest point "
               f"x = {x * 1e3:.4g} mm, v = 0 (the cycle first enters at its turning point)")
+    if not k_lo < k_hi:
+        return Landmark.not_found(name, kind, method + f": no stable non-impacting cycle "
+                                  f"(gains [{k_lo:g}, {k_hi:g}] N)")
+    if _grows_from(rmap, x, k_lo):
+        return Landmark(name, kind, k_lo, (k_lo, k_lo), method + "; inside from the lower end "
+                        "of the interval", True, x)
     br = _threshold_crossing(rmap, x, k_lo, k_hi, tol)
     if br is None:
         return Landmark.not_found(name, kind, method + f": not entered for K in [{k_lo:g}, "
@@ -239,7 +267,7 @@ def locate_target_entry(maps: tuple[ReturnMap, ReturnMap], target: TargetRegion,
 # -- regions -------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class Region:
-    """A range of gains with one qualitative behaviour (Fig. 7, Table III)."""
+    """A range of gains with one set of attractors (Fig. 7, Table III)."""
 
     name: str
     interval: tuple[float, float]
@@ -253,32 +281,3 @@ class Region:
                 "K": [self.interval[0], self.interval[1]],
                 "method": f"between the landmarks {bounds}" if bounds else "whole range",
                 "lower": self.lower, "upper": self.upper, "description": self.description}
-
-
-_REGIONS = (
-    ("I", "only the equilibrium set is stable"),
-    ("II", "stable equilibrium set, unstable cycle (or the set's edge), stable cycle"),
-    ("III", "unstable equilibrium and a stable cycle growing with K"),
-    ("IV", "multi-impacting motion and the unstable equilibrium"),
-)
-
-
-def regions_from(landmarks: dict[str, Landmark], kmin: float, kmax: float) -> tuple[Region, ...]:
-    """Regions I-IV between ``kmin``, the fold, the Hopf point, the grazing and ``kmax``.
-
-    A landmark not found, or out of the paper's order (e.g. a grazing before
-    the Hopf point), closes no region: the later regions are then absent.
-    """
-    bounds: list[tuple[str | None, float]] = [(None, kmin)]
-    for key in ("fold", "hopf", "grazing"):
-        lm = landmarks.get(key)
-        if lm is None or lm.K is None or lm.K >= kmax or lm.K <= bounds[-1][1]:
-            break
-        bounds.append((key, float(lm.K)))
-    bounds.append((None, kmax))
-    out = []
-    for j in range(len(bounds) - 1):
-        (lo_name, lo), (hi_name, hi) = bounds[j], bounds[j + 1]
-        name, text = _REGIONS[j]
-        out.append(Region(name, (lo, hi), lo_name, hi_name, text))
-    return tuple(out)

@@ -141,7 +141,9 @@ class ReturnMap:
         point = self.evaluate(x, K)
         p0 = point.x
         P_x = _difference(p0, self(x + hx, K), self(x - hx, K), hx)
-        P_K = _difference(p0, self(x, K + hK), self(x, K - hK), hK)
+        # gains are >= 0: at the lower end of the range the difference is one-sided
+        below = self(x, K - hK) if K - hK >= 0.0 else math.nan
+        P_K = _difference(p0, self(x, K + hK), below, hK)
         return Linearization(x, float(K), p0, P_x, P_K, point)
 
 
