@@ -21,6 +21,7 @@ _EXPORTS: dict[str, tuple[str, ...]] = {
     ".bifurcation": (
         "BifurcationDiagram", "BifurcationStudy", "Landmark", "OrbitOptions", "PoincareTable",
         "ReturnMap", "SweepOptions", "analyse_orbits", "bifurcation_analysis", "phase_portraits",
+        "AtlasOptions", "AtlasResult", "brute_force_map", "classify_gain", "design_atlas",
     ),
     ".control": (
         "OPEN_LOOP", "Catch", "KeyOnLaw", "Kickoff",

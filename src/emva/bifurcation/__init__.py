@@ -10,12 +10,19 @@
 * landmarks with brackets: :func:`analyse_orbits` (fold, sliding, Hopf,
   grazing, target entry, regions I-IV, separatrix);
 * all of it per current limit: :func:`bifurcation_analysis`;
-* phase portraits: :func:`phase_portraits`.
+* phase portraits: :func:`phase_portraits`;
+* scenarios (:class:`Scenario`) and the brute-force judge :func:`classify_gain`;
+* the design atlas: :func:`design_atlas` (landmarks continued in a second
+  parameter, band, robust gain, codimension-two points) and
+  :func:`brute_force_map` (resumable Parquet store).
 
 Tasks run through a runner (:func:`make_runner`): local processes by default,
 dask.distributed with a scheduler address.
 """
 
+from .atlas import CURVES, AtlasOptions, AtlasResult, LandmarkCurve, design_atlas
+from .atlas_map import AtlasMap, brute_force_map
+from .brute import BruteOptions, CellClass, classify_gain
 from .continuation import BranchEnd, ContinuationOptions, CycleBranch, continue_cycles
 from .cycles import Cycle, CycleNotFound, find_cycle
 from .describing import (
@@ -31,12 +38,17 @@ from .orbits import OrbitAnalysis, OrbitOptions, analyse_orbits
 from .parallel import DaskRunner, LocalRunner, SerialRunner, make_runner
 from .portrait import PhasePortrait, PortraitOrbit, phase_portraits
 from .returnmap import Crossing, ReturnMap, ReturnPoint
+from .scenario import BranchReading, Scenario
+from .second import SecondParameter
 from .separatrix import Separatrix, edge_orbit
 from .study import BifurcationDiagram, BifurcationStudy, bifurcation_analysis
 from .sweep import ChainResult, SweepOptions, SweepResult, run_chain, sweep
 from .table import PoincareTable
 
 __all__ = [
+    "CURVES", "AtlasMap", "AtlasOptions", "AtlasResult", "BranchReading", "BruteOptions",
+    "CellClass", "LandmarkCurve", "Scenario", "SecondParameter", "brute_force_map",
+    "classify_gain", "design_atlas",
     "BifurcationDiagram", "BifurcationStudy", "BranchEnd", "ChainResult", "ContinuationOptions",
     "Crossing", "Cycle", "CycleBranch", "CycleNotFound", "DaskRunner",
     "DescribingFunctionCycle", "DescribingFunctionEstimate", "EquilibriumCheck",

@@ -1,0 +1,131 @@
+"""The design atlas: landmark curves in a second parameter against brute force."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from emva import load_params
+from emva.bifurcation import LocalRunner, OrbitOptions, analyse_orbits
+from emva.bifurcation.atlas import AtlasOptions, design_atlas, regions_at
+from emva.bifurcation.atlas_map import brute_force_map
+from emva.bifurcation.second import SecondParameter
+from emva.cli import main
+
+REGION_CURVES = ("fold", "sliding", "hopf", "grazing")
+
+
+@pytest.fixture(scope="module")
+def params():
+    return load_params()
+
+
+@pytest.fixture(scope="module")
+def atlas(params):
+    return design_atlas(params, "friction.scale",
+                        AtlasOptions((0.7, 1.3), REGION_CURVES, tol=1e-3))
+
+
+def test_friction_scale_scales_the_three_forces(params):
+    s = SecondParameter.of("friction.scale", params)
+    p = s.apply(params, 1.2)
+    for k in ("friction.Fc", "friction.Fs", "friction.b"):
+        assert p[k] == pytest.approx(1.2 * params[k])
+    assert p["friction.vs"] == params["friction.vs"]
+
+
+def test_hopf_curve_is_the_closed_form(atlas, params):
+    c = atlas.curves["hopf"]
+    assert np.allclose(c.K, params["friction.Fs"] * c.p)
+
+
+def test_curves_agree_with_the_brute_force_map(atlas, params):
+    ps, ks = np.linspace(0.72, 1.28, 5), np.linspace(1.0, 29.0, 15)
+    amap = brute_force_map(params, "friction.scale", ps, ks)
+    dk = ks[1] - ks[0]
+    judged = 0
+    for r in amap.rows:
+        want = regions_at(atlas, r["p"], r["K"])
+        crossed = any(c.at(r["p"]) is not None and abs(c.at(r["p"]) - r["K"]) < dk / 2
+                      for c in atlas.curves.values())
+        if crossed or not r["settled"]:
+            continue
+        judged += 1
+        assert r["region"] == want, r
+    assert judged >= 0.7 * len(amap)
+
+
+def test_map_resumes_from_its_store_with_the_same_numbers(params, tmp_path):
+    ps, ks = [0.8, 1.0, 1.2], [3.0, 10.0, 21.0]
+    store = tmp_path / "map.parquet"
+    first = brute_force_map(params, "friction.scale", ps[:1], ks, store=store)
+    assert (first.computed, first.reused) == (3, 0)
+    # the "interrupted" map continues: the first row is read back, not recomputed
+    with LocalRunner(2) as runner:
+        resumed = brute_force_map(params, "friction.scale", ps, ks, store=store, runner=runner)
+    assert (resumed.computed, resumed.reused) == (6, 3)
+    fresh = brute_force_map(params, "friction.scale", ps, ks)
+    assert resumed.rows == fresh.rows
+    again = brute_force_map(params, "friction.scale", ps, ks, store=store)
+    assert again.computed == 0 and again.rows == fresh.rows
+
+
+def test_store_of_another_valve_is_refused(params, tmp_path):
+    from emva.errors import EmvaInputError
+
+    store = tmp_path / "map.parquet"
+    brute_force_map(params, "friction.scale", [1.0], [5.0], store=store)
+    other = params.replace({"plant.k": 1.2e5})
+    with pytest.raises(EmvaInputError, match="another parameter set"):
+        brute_force_map(other, "friction.scale", [1.0], [5.0], store=store)
+
+
+def test_band_and_robust_gain(params):
+    res = design_atlas(params, "friction.scale",
+                       AtlasOptions((0.8, 1.2), ("target_entry", "tk_tmax", "impact_energy"),
+                                    tol=1e-3))
+    rg = res.robust_gain
+    assert rg is not None
+    lo, hi = rg["p_range"]
+    assert lo <= 1.0 <= hi
+    for b in res.band:
+        if lo <= b["p"] <= hi:
+            assert b["k_low"] <= rg["K"] <= b["k_high"]
+    # the specification's lower end rises with friction
+    lows = [b["k_low"] for b in res.band]
+    assert all(a < b for a, b in zip(lows, lows[1:], strict=False))
+
+
+def test_cli_atlas_json(capsys, tmp_path):
+    fig = tmp_path / "atlas.png"
+    code = main(["atlas", "--param", "plant.k", "--range", "9e4", "1.1e5", "--curves", "hopf",
+                 "grazing", "--json", "--workers", "1", "--plot", str(fig)])
+    assert code == 0
+    d = json.loads(capsys.readouterr().out)
+    assert set(d) >= {"curves", "band", "robust_gain", "codim2"}
+    assert all({"p", "K", "bracket"} <= set(q) for q in d["curves"]["grazing"])
+    assert fig.stat().st_size > 0
+
+
+def test_cli_atlas_bad_parameter(capsys):
+    assert main(["atlas", "--param", "plant.nothing", "--curves", "hopf"]) == 2
+    assert "second parameter" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_curve_points_match_the_one_parameter_analysis(atlas, params):
+    # 10 values of p: the 1-D landmarks lie within the curve's brackets (plus the
+    # linear interpolation between curve points)
+    second = SecondParameter.of("friction.scale", params)
+    for p in np.linspace(0.72, 1.28, 10):
+        orb = analyse_orbits(second.apply(params, p),
+                             OrbitOptions(tol=1e-4, separatrix_points=8, describing_points=2,
+                                          equilibrium_checks=1))
+        for name in ("fold", "grazing", "hopf"):
+            K = atlas.curves[name].at(p)
+            lm = orb.landmarks[name]
+            if K is None or lm.K is None:
+                continue
+            assert abs(K - lm.K) < 2e-2, (name, p, K, lm.K)
