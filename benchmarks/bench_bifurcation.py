@@ -16,6 +16,15 @@ Poincaré point must agree to 1e-7 m.
 
     python benchmarks/bench_bifurcation.py [--json] [--repeats N] [--stride N]
 
+The whole command ``emva bifurcation --imax 18`` (sweeps and landmarks) is
+timed too, warm (median of ``--repeats`` runs of the command, each a fresh
+process), with where the time goes in-process: the return-map analysis
+(branch, landmarks, separatrix, equilibrium checks), the describing-function
+estimate, each sweep chain, and the import of the command. Its plain
+reference is the describing-function estimate through python-control's
+``describing_function_response`` at the same 40 gains (what the analysis
+did before its closed form): the ratio is printed.
+
 Exit status 0 when the subset agrees, 1 otherwise. The goal (under 5 s on
 2 cores) is reported, not enforced: the machine may be shared and loaded.
 """
@@ -130,6 +139,62 @@ def run(repeats: int = 3, stride: int = 50, workers: int = 2) -> dict[str, Any]:
     }
 
 
+def _describing_reference(params, gains) -> int:
+    """The estimate's crossings through python-control's Nyquist intersections."""
+    import control as ct
+    import numpy as np
+
+    from emva.bifurcation import KeyOnFrictionNonlinearity, plant_transfer_function
+
+    H = plant_transfer_function(params)
+    w0 = (params["plant.k"] / params["plant.m"]) ** 0.5
+    span = params["plant.x_max"] - params["plant.x_min"]
+    V = np.geomspace(1e-9 * w0 * span, 1.5 * w0 * span, 240)
+    found = 0
+    for K in gains:
+        nl = KeyOnFrictionNonlinearity.from_params(params, float(K))
+        resp = ct.describing_function_response(H, nl, V, omega=w0 * np.linspace(0.9, 1.1, 41),
+                                               refine=False, warn_nyquist=False)
+        found += len(resp.intersections or [])
+    return found
+
+
+def run_command(repeats: int = 3, workers: int = 2) -> dict[str, Any]:
+    """``emva bifurcation --imax 18``: wall of the command and where the time goes."""
+    import subprocess
+
+    import numpy as np
+
+    from emva.bifurcation import OrbitOptions, analyse_orbits, describing_function_estimate
+    from emva.bifurcation.sweep import run_chain
+
+    params = emva.load_params()
+    code = ("import sys; from emva.cli import main; sys.exit(main(sys.argv[1:]))")
+    cmd = [sys.executable, "-c", code, "bifurcation", "--imax", "18", "--workers", str(workers)]
+    subprocess.run(cmd, check=True, capture_output=True)  # warm the caches
+    walls = []
+    for _ in range(repeats):
+        t, _ = _timed(lambda: subprocess.run(cmd, check=True, capture_output=True))
+        walls.append(t)
+    imp, _ = _timed(lambda: subprocess.run([sys.executable, "-c", "import emva.cli.bifurcation"],
+                                           check=True))
+    analyse_orbits(params)
+    t_orbits, _ = _timed(lambda: analyse_orbits(params, OrbitOptions()))
+    gains = np.linspace(0.0, 30.0, 40)
+    t_df, _ = _timed(lambda: describing_function_estimate(params, gains))
+    t_df_ref, _ = _timed(lambda: _describing_reference(params, gains))
+    chains = {d: _timed(lambda d=d: run_chain(params, d, SweepOptions()))[0]
+              for d in ("forward", "backward")}
+    wall = statistics.median(walls)
+    return {"command": "emva " + " ".join(cmd[3:]), "command_wall_median": wall,
+            "command_walls": walls, "goal_seconds": GOAL_SECONDS,
+            "goal_met": wall < GOAL_SECONDS, "import_and_start_seconds": imp,
+            "orbits_seconds": t_orbits, "describing_seconds": t_df,
+            "describing_reference_seconds": t_df_ref,
+            "describing_speed_ratio": t_df_ref / t_df,
+            "chain_seconds": chains}
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", action="store_true")
@@ -138,9 +203,21 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--workers", type=int, default=2)
     args = ap.parse_args(argv)
     out = run(args.repeats, args.stride, args.workers)
+    out["command"] = run_command(args.repeats, args.workers)
     if args.json:
         print(json.dumps(out, indent=2))
     else:
+        c = out["command"]
+        print(f"{c['command']}: {c['command_wall_median']:.2f} s warm, median of "
+              f"{len(c['command_walls'])} (goal < {GOAL_SECONDS:g} s: "
+              f"{'met' if c['goal_met'] else 'NOT met'})")
+        print(f"  where it goes: start and imports {c['import_and_start_seconds']:.2f} s; "
+              f"return-map analysis {c['orbits_seconds']:.2f} s (its describing-function "
+              f"estimate {c['describing_seconds']:.3f} s, by python-control's Nyquist "
+              f"intersections {c['describing_reference_seconds']:.2f} s: "
+              f"{c['describing_speed_ratio']:.0f}x); sweep chains "
+              + ", ".join(f"{k} {v:.2f} s" for k, v in c["chain_seconds"].items())
+              + " (run beside the analysis on the workers)")
         print(f"full diagram: {out['runs']} runs, {out['points']} Poincaré points")
         print(f"  wall on {out['workers']} workers: {out['wall_seconds_median']:.2f} s median "
               f"(goal < {GOAL_SECONDS:g} s: {'met' if out['goal_met'] else 'NOT met'})")

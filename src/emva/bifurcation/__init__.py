@@ -28,9 +28,7 @@ from .cycles import Cycle, CycleNotFound, find_cycle
 from .describing import (
                          DescribingFunctionCycle,
                          DescribingFunctionEstimate,
-                         KeyOnFrictionNonlinearity,
                          describing_function_estimate,
-                         plant_transfer_function,
 )
 from .equilibria import EquilibriumCheck, EquilibriumSet, check_equilibrium_set, equilibrium_set
 from .landmarks import Landmark, Region
@@ -59,3 +57,12 @@ __all__ = [
     "describing_function_estimate", "edge_orbit", "equilibrium_set", "find_cycle",
     "make_runner", "phase_portraits", "plant_transfer_function", "run_chain", "sweep",
 ]
+
+
+def __getattr__(name: str):
+    # python-control takes seconds to import: its objects load on first use
+    if name in ("KeyOnFrictionNonlinearity", "plant_transfer_function"):
+        from . import describing_control
+
+        return getattr(describing_control, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -11,6 +11,9 @@ finds (its negative-feedback convention takes ``-f``), here in closed form.
 The position amplitude is ``V / w``; a cycle is stable when ``N`` decreases
 with ``V``. The estimate ignores the saturation and the stops and cannot see
 the equilibrium set: compare it with the exact branch of :mod:`.continuation`.
+python-control's objects for the same loop (:class:`KeyOnFrictionNonlinearity`,
+:func:`plant_transfer_function`) live in :mod:`.describing_control`, loaded
+only when asked for (python-control takes seconds to import).
 """
 
 from __future__ import annotations
@@ -19,49 +22,24 @@ import math
 from dataclasses import dataclass
 from functools import lru_cache
 
-import control as ct
 import numpy as np
 from scipy.integrate import quad
 from scipy.optimize import brentq, minimize_scalar
 
 from ..params import Params
 
-__all__ = ["DescribingFunctionCycle", "DescribingFunctionEstimate", "KeyOnFrictionNonlinearity",
-           "describing_function_estimate", "plant_transfer_function"]
+__all__ = ["DescribingFunctionCycle", "DescribingFunctionEstimate",
+           "describing_function_estimate", "friction_gain"]
 
 
-class KeyOnFrictionNonlinearity(ct.DescribingFunctionNonlinearity):
-    """``-f(v)`` of the module docstring, with its describing function in closed
-    form up to one quadrature (negative-feedback convention of python-control)."""
-
-    def __init__(self, K: float, Fc: float, Fs: float, vs: float, delta: float = 1.0):
-        super().__init__()
-        self.K, self.Fc, self.Fs, self.vs, self.delta = K, Fc, Fs, vs, delta
-
-    @classmethod
-    def from_params(cls, params: Params, K: float) -> KeyOnFrictionNonlinearity:
-        f = params.friction
-        return cls(float(K), f["Fc"], f["Fs"], f["vs"], f["delta"])
-
-    def __call__(self, v):
-        v = float(np.asarray(v).reshape(-1)[0])
-        if v == 0.0:
-            return 0.0
-        mag = self.K - self.Fc - (self.Fs - self.Fc) * math.exp(-abs(v / self.vs) ** self.delta)
-        return -math.copysign(mag, v)
-
-    def _isstatic(self) -> bool:
-        return True
-
-    def gain(self, V: float) -> float:
-        """``N_f(V)`` of ``f`` (positive when the control beats the friction)."""
-        if V <= 0.0:
-            return math.inf if self.K > self.Fs else -math.inf
-        stribeck = _stribeck_integral(V / self.vs, self.delta)
-        return (4.0 * (self.K - self.Fc) - 2.0 * (self.Fs - self.Fc) * stribeck) / (math.pi * V)
-
-    def describing_function(self, A):
-        return complex(-self.gain(float(A)))
+def friction_gain(params: Params, K: float, V: float) -> float:
+    """``N_f(V)``: the describing function of ``f`` at velocity amplitude ``V``
+    (positive when the control beats the friction)."""
+    f = params.friction
+    if V <= 0.0:
+        return math.inf if K > f["Fs"] else -math.inf
+    stribeck = _stribeck_integral(V / f["vs"], f["delta"])
+    return (4.0 * (K - f["Fc"]) - 2.0 * (f["Fs"] - f["Fc"]) * stribeck) / (math.pi * V)
 
 
 @lru_cache(maxsize=65536)
@@ -70,11 +48,6 @@ def _stribeck_integral(a: float, delta: float) -> float:
     value, _ = quad(lambda th: math.exp(-(a * math.sin(th)) ** delta) * math.sin(th),
                     0.0, 0.5 * math.pi, limit=200)
     return 2.0 * value
-
-
-def plant_transfer_function(params: Params) -> ct.TransferFunction:
-    """``G(s) = s / (m s^2 + b s + k)``: force to velocity."""
-    return ct.tf([1.0, 0.0], [params["plant.m"], params["friction.b"], params["plant.k"]])
 
 
 @dataclass(frozen=True)
@@ -149,14 +122,13 @@ def describing_function_estimate(params: Params, gains, *, amplitudes: int = 240
     cycles: list[DescribingFunctionCycle] = []
     for K in gains:
         K = float(K)
-        nl = KeyOnFrictionNonlinearity.from_params(params, K)
         gap = k_of_v - K
         for i in np.flatnonzero(gap[:-1] * gap[1:] <= 0):
             if gap[i] == gap[i + 1]:
                 continue
             a = float(brentq(lambda v, K=K: _balance_gain(params, v) - K, V[i], V[i + 1],
                              xtol=1e-16, rtol=1e-13))
-            slope = nl.gain(a * 1.0001) - nl.gain(a * 0.9999)
+            slope = friction_gain(params, K, a * 1.0001) - friction_gain(params, K, a * 0.9999)
             cycles.append(DescribingFunctionCycle(K, a / w0, a, w0, bool(slope < 0.0)))
     # the fold of the estimate: least balancing gain over the amplitude
     res = minimize_scalar(lambda lv: _balance_gain(params, math.exp(lv)),

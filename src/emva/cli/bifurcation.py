@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 
 from ..bifurcation import OrbitOptions, SweepOptions, bifurcation_analysis, make_runner
-from ..digital import compare_diagrams
 from ..errors import EmvaInputError
 from ._common import (
     PLOT_SUFFIXES,
@@ -99,8 +98,12 @@ def run(args) -> int:
     with make_runner(args.workers, args.scheduler) as runner:
         study = bifurcation_analysis(params, imax=args.imax, directions=directions,
                                      sweep=sweep, orbits=orbits, runner=runner)
-    bench = [compare_diagrams(d.params, d.table, directions, sweep, imax=d.imax)
-             for d in study.diagrams] if args.digital else []
+    bench = []
+    if args.digital:
+        from ..digital import compare_diagrams  # the bench's modules load only when asked
+
+        bench = [compare_diagrams(d.params, d.table, directions, sweep, imax=d.imax)
+                 for d in study.diagrams]
     if out is not None:
         study.write(out)
         for b in bench:
