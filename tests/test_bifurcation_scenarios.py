@@ -27,6 +27,7 @@ MARGIN = 0.3  # N: gains this close to a landmark are not judged by brute force
 # a false fold, regions contradicting the landmarks, no sliding) and other valves
 VALVES = {
     "no viscous damping": {"friction.b": 0.0},
+    "little viscous damping": {"friction.b": 0.5},
     "no friction": {"friction.Fc": 0.0, "friction.Fs": 0.0},
     "no Stribeck dip": {"friction.Fc": 13.9},
     "thin Stribeck layer": {"friction.vs": 1e-5},
@@ -91,6 +92,11 @@ def test_degenerate_valves_have_the_expected_scenarios():
     assert [r.name for r in b0.regions] == ["I", "I+IV", "IV"]
     assert b0.landmarks["grazing"].K == pytest.approx(4.0, abs=0.05)
     assert b0.landmarks["target_entry"].K is None
+    little = _analysis("little viscous damping")
+    # a narrow stable cycle: born at a fold near 4.1 N, it grazes a stop near 5 N while
+    # the set is still stable (missed before: no start gain fell inside its range)
+    assert [r.name for r in little.regions] == ["I", "II", "I+IV", "IV"]
+    assert 4.0 < little.landmarks["fold"].K < little.landmarks["grazing"].K < 5.2
     free = _analysis("no friction")
     assert [r.name for r in free.regions] == ["III", "IV"]
     assert free.scenario.branch.birth == "x0"

@@ -158,6 +158,8 @@ def _condition(name: str, valve: _Valve, K: float, state: dict) -> bool:
         hi = min(x + w, p["plant.x_max"] - 1e-9)
         if not lo < hi:
             return True
+        # a window cut by the set's edge has no outer bound below
+        state["window"] = (-np.inf if eq.stable and lo <= eq.hi + 2e-9 else lo, hi)
         best, xb = _max_gain(valve.maps[0], K, lo, hi)
         if best > 0.0:
             state["x_found"] = xb
@@ -213,10 +215,28 @@ def _bracket(name: str, valve: _Valve, K_pred: float, h: float, opts: AtlasOptio
 
 
 def _fold_alive(valve: _Valve, K: float, state: dict) -> bool:
-    """A fold, not the edge of the set: the peak of ``P - x`` is off the edge."""
+    """A saddle-node, not the edge of the set nor an orbit that simply grows: the
+    peak of ``P - x`` lies off the set's edge and inside its window."""
     eq = equilibrium_set(valve.params, K, plant=valve.plant)
     x = state.get("x_found", state["x"])
-    return not eq.stable or x > eq.hi + 2e-8
+    lo, hi = state.get("window", (-np.inf, np.inf))
+    margin = 0.02 * (hi - lo) if np.isfinite(lo) else 0.02 * (hi - x)
+    inside = lo + margin < x < hi - margin
+    if not ((not eq.stable or x > eq.hi + 2e-8) and inside):
+        return False
+    # a saddle-node has the multiplier 1 (an unstable cycle entering the window has > 1)
+    lin = valve.maps[0].linearize(x, K)
+    return lin.defined and abs(lin.P_x - 1.0) < 0.2
+
+
+def _fold_end(valve: _Valve, state: dict) -> str:
+    eq = equilibrium_set(valve.params, state.get("K_last", 0.0), plant=valve.plant)
+    x = state.get("x_found", state["x"])
+    if eq.stable and x <= eq.hi + 1e-6:
+        return ("fold meets sliding: the fold reaches the equilibrium set (to within the "
+                "curve tolerance)")
+    return ("fold ends: no saddle-node of cycles (no peak of P - x with multiplier 1 "
+            "next to the last fold)")
 
 
 def _trace(task: tuple) -> tuple[str, int, list[CurvePoint], str, int]:
@@ -252,18 +272,20 @@ def _trace(task: tuple) -> tuple[str, int, list[CurvePoint], str, int]:
                                  tol=opts.tol, check_ends=False)
             evaluations += b.evaluations
             if name == "fold" and not _fold_alive(valve, b.hi, state):
+                state["K_last"] = b.hi
                 ok = False
         if not ok:
             if dp > dp_min:
                 dp *= 0.5
                 continue
-            if min(abs(K_pred - opts.kmin), abs(K_pred - opts.kmax)) < opts.max_widen / 8:
+            margin = opts.max_widen / 8
+            if K_pred <= opts.kmin + margin or K_pred >= opts.kmax - margin:
                 reason = "gain range"
                 break
             reason = (f"the landmark ends between p = {cur.p:.6g} and {p_next:.6g}"
                       if name != "fold" else
-                      f"fold meets sliding: the fold reaches the equilibrium set between "
-                      f"p = {cur.p:.6g} and {p_next:.6g}")
+                      _fold_end(valve, state) + f" between p = {cur.p:.6g} and "
+                      f"{p_next:.6g}")
             break
         pts.append(CurvePoint(float(p_next), b.mid, (b.lo, b.hi)))
         if name == "fold":
@@ -395,8 +417,9 @@ def _robust_gain(band: list[dict], nominal: float, relative: bool) -> dict | Non
         return None
     (half, _width), K, rng = best
     out = {"K": K, "p_range": list(rng), "symmetric_half_width": half,
+           "limited_by_range": bool(rng[0] <= ps[0] or rng[1] >= ps[-1]),
            "method": "largest symmetric range of p about nominal inside [k_low, k_high] "
-                     "(band sampled on the curves' p values)"}
+                     "(curves interpolated linearly on 801 values of p)"}
     if relative and nominal:
         out["tolerated_uncertainty"] = half / nominal
     return out
@@ -509,13 +532,26 @@ def design_atlas(params: Params, param: str, options: AtlasOptions, *,
     absent = {k: v for k, v in absent.items() if k in options.curves}
     curves: dict[str, LandmarkCurve] = {}
     hopf_pts: list[CurvePoint] = []
+    hopf_born: list[Codim2Point] = []
     if "hopf" in options.curves:
         # closed form along p; where the coils cannot beat Fs at x0 it dies
         grid = np.linspace(p_lo, p_hi, 4 * options.steps + 1)
+        alive = []
         for p in grid:
             K = _hopf_K(second.apply(params, float(p)))
+            alive.append(K is not None)
             if K is not None:
                 hopf_pts.append(CurvePoint(float(p), K, (K, K)))
+        for a, b, ya, yb in zip(grid, grid[1:], alive, alive[1:], strict=False):
+            if ya != yb:
+                br = bisect_predicate(
+                    lambda q, y=yb: (_hopf_K(second.apply(params, q)) is not None) == y,
+                    float(a), float(b), tol=1e-6 * (p_hi - p_lo), check_ends=False)
+                q = br.lo if ya else br.hi
+                hopf_born.append(Codim2Point(
+                    "Hopf point " + ("dies" if ya else "is born")
+                    + ": the coils' bound at x0 meets Fs", br.mid,
+                    float(second.apply(params, q)["friction.Fs"]), (br.lo, br.hi)))
         if hopf_pts:
             curves["hopf"] = LandmarkCurve("hopf", tuple(hopf_pts), ("range", "range"), 0)
             absent.pop("hopf", None)
@@ -539,7 +575,7 @@ def design_atlas(params: Params, param: str, options: AtlasOptions, *,
         ends = (down[3] if down else "range", up[3] if up else "range")
         ev = (down[4] if down else 0) + (up[4] if up else 0)
         curves[name] = LandmarkCurve(name, tuple(pts), ends, ev)
-    codim2 = _meetings(curves)
+    codim2 = _meetings(curves) + hopf_born
     for c in curves.values():
         for k, end in enumerate(c.ends):
             if end not in ("range", "gain range") and c.points:
@@ -549,8 +585,10 @@ def design_atlas(params: Params, param: str, options: AtlasOptions, *,
     ps = sorted({q.p for c in curves.values() for q in c.points}
                 | set(np.linspace(p_lo, p_hi, 2 * options.steps + 1).tolist()))
     band = _band(curves, np.array(ps), options.kmax)
-    robust = _robust_gain(band, p0, relative=True)
+    # the robust gain reads the curves on a fine grid in p (linear between points)
+    fine = _band(curves, np.union1d(np.linspace(p_lo, p_hi, 801), [p0]), options.kmax)
+    robust = _robust_gain(fine, p0, relative=True)
     if robust is not None:
-        robust["design_gain"] = _gain_range(band, params["control.K"], p0)
+        robust["design_gain"] = _gain_range(fine, params["control.K"], p0)
     return AtlasResult(params, second, options, curves, absent, tuple(band), robust,
                        tuple(sorted(codim2, key=lambda c: c.p)), scenario)

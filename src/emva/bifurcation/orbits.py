@@ -120,14 +120,17 @@ def _start_cycle(rmap: ReturnMap, K: float, x_guess: float) -> Cycle:
 _MIN_AMPLITUDE = 1e-7
 
 
-def _start_gains(opts: OrbitOptions, fs: float, describing: DescribingFunctionEstimate
-                 ) -> list[float]:
+def _start_gains(opts: OrbitOptions, fs: float, describing: DescribingFunctionEstimate,
+                 grazing: float | None) -> list[float]:
     """Gains to look for a stable cycle at: the Hopf gain first (the paper's middle of
-    region II-III), then where the describing function sees one, then a coarse
-    grid (the estimate ignores the stops and the set)."""
+    region II-III), just below the grazing (where the stable cycle touches a stop,
+    however narrow its range), where the describing function sees one, then a
+    coarse grid (the estimate ignores the stops and the set)."""
     span = opts.kmax - opts.kmin
     cands = [min(max(fs, opts.kmin), opts.kmax), min(max(fs, opts.kmin) + 0.1 * span,
                                                      opts.kmax)]
+    if grazing is not None and grazing > opts.kmin:
+        cands += [max(opts.kmin, grazing - f * span) for f in (0.002, 0.01)]
     stable = sorted({round(c.K, 9) for c in describing.cycles if c.stable})
     cands += stable[len(stable) // 2:len(stable) // 2 + 1]
     cands += [opts.kmin + span * f for f in (0.5, 0.75, 0.25, 0.9, 0.1, 1.0)]
@@ -138,12 +141,12 @@ def _start_gains(opts: OrbitOptions, fs: float, describing: DescribingFunctionEs
     return out
 
 
-def _find_branch(maps, opts: OrbitOptions, describing: DescribingFunctionEstimate
-                 ) -> CycleBranch | None:
+def _find_branch(maps, opts: OrbitOptions, describing: DescribingFunctionEstimate,
+                 grazing: Landmark) -> CycleBranch | None:
     params = maps[0].params
     cont = replace(opts.continuation, k_range=(opts.kmin, opts.kmax))
     fallback: Cycle | None = None
-    for K in _start_gains(opts, params["friction.Fs"], describing):
+    for K in _start_gains(opts, params["friction.Fs"], describing, grazing.K):
         near = [c for c in describing.cycles if c.stable]
         X = (min(near, key=lambda c: abs(c.K - K)).X if near
              else 0.5 * (params["plant.x_max"] - params.x0))
@@ -165,8 +168,8 @@ def _find_branch(maps, opts: OrbitOptions, describing: DescribingFunctionEstimat
     return None
 
 
-def _landmarks(params: Params, maps, branch: CycleBranch | None, opts: OrbitOptions
-               ) -> tuple[dict[str, Landmark], Scenario]:
+def _landmarks(params: Params, maps, branch: CycleBranch | None, opts: OrbitOptions,
+               grazing: Landmark) -> tuple[dict[str, Landmark], Scenario]:
     """Locate every landmark the branch and the equilibrium sets call for."""
     tol, sat = opts.tol, opts.saturate
     reading = read_branch(branch)
@@ -193,7 +196,7 @@ def _landmarks(params: Params, maps, branch: CycleBranch | None, opts: OrbitOpti
                "the equilibrium set")
         lm["sliding"] = Landmark.not_found(
             "sliding", "a cycle meets the equilibrium set (sliding bifurcation)", why)
-    lm["grazing"] = locate_grazing(maps, opts.kmin, opts.kmax, tol=tol)
+    lm["grazing"] = grazing
     birth_name = {"fold": "fold", "edge": "sliding", "x0": "hopf"}.get(reading.birth)
     if birth_name is not None and lm[birth_name].K is None:
         birth_name = None
@@ -226,8 +229,9 @@ def analyse_orbits(params: Params, options: OrbitOptions | None = None,
     maps = (ReturnMap(params, 1, sat), ReturnMap(params, -1, sat))
     describing = describing_function_estimate(
         params, np.linspace(max(opts.kmin, 0.0), opts.kmax, opts.describing_points))
-    branch = _find_branch(maps, opts, describing)
-    lm, scenario = _landmarks(params, maps, branch, opts)
+    grazing = locate_grazing(maps, opts.kmin, opts.kmax, tol=opts.tol)
+    branch = _find_branch(maps, opts, describing, grazing)
+    lm, scenario = _landmarks(params, maps, branch, opts, grazing)
     regions = regions_from(lm, scenario, opts.kmin, opts.kmax)
     sep = (separatrix(maps[0], branch, lm["fold"], lm["sliding"], lm["hopf"],
                       points=opts.separatrix_points) if branch is not None else None)

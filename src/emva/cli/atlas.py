@@ -91,11 +91,18 @@ def run(args) -> int:
         print(f"  codim-2: {c['kind']} at p = {c['p']:.4g}, K = {c['K']:.4f} N")
     rg = d["robust_gain"]
     if rg is None:
-        print("  robust gain: none (the band is empty at nominal)")
+        needs = {"impact_energy"} | ({"target_entry", "tk_tmax"} & set(d["curves"]) or
+                                     {"target_entry"})
+        if not needs <= set(d["curves"]):
+            print("  robust gain: needs the band's curves (target_entry or tk_tmax, and "
+                  "impact_energy)")
+        else:
+            print("  robust gain: none (the band is empty at nominal)")
     else:
         print(f"  robust gain K = {rg['K']:.3f} N admissible for p in [{rg['p_range'][0]:.4g}, "
               f"{rg['p_range'][1]:.4g}]" + (f" (+-{100 * rg['tolerated_uncertainty']:.1f} %)"
-                                            if "tolerated_uncertainty" in rg else ""))
+                                            if "tolerated_uncertainty" in rg else "")
+              + (" (at least: the range of p ends there)" if rg["limited_by_range"] else ""))
         dg = rg["design_gain"]
 
         def fmt(r):

@@ -14,6 +14,7 @@ import numpy as np
 
 from ..params import SCHEMA, Params
 from ._base import Figure, Section, SectionOutput, Table
+from .section_atlas import compute_atlas
 
 # -- model and parameters (Table I) -------------------------------------------
 
@@ -424,6 +425,10 @@ SECTIONS: list[Section] = [
                          "portrait_gains": [4.4, 4.8, 14.0, 19.45, 30.0]},
                         {"imax": [12.0, 14.0, 16.0, 18.0], "dk": 0.05,
                          "portrait_gains": [4.4, 4.8, 14.0, 19.45, 30.0]})),
+    Section("atlas", "Design atlas: every landmark in the friction scale",
+            ("plant", "friction", "impact", "magnet", "control", "target"), compute_atlas,
+            _quick_full({"range": [0.6, 1.4], "steps": 8, "tol": 1e-3, "map": None},
+                        {"range": [0.6, 1.4], "steps": 12, "tol": 1e-4, "map": [16, 9]})),
     Section("bench", "The virtual test bench against the ideal model (Figs. 15-19)",
             ("plant", "friction", "impact", "magnet", "control", "target", "coil", "sensor"),
             compute_bench, _quick_full({"dk": 1.0}, {"dk": 0.25})),
