@@ -172,27 +172,45 @@ def run_command(repeats: int = 3, workers: int = 2) -> dict[str, Any]:
     code = ("import sys; from emva.cli import main; sys.exit(main(sys.argv[1:]))")
     cmd = [sys.executable, "-c", code, "bifurcation", "--imax", "18", "--workers", str(workers)]
     subprocess.run(cmd, check=True, capture_output=True)  # warm the caches
-    walls = []
+    import resource
+
+    def children_cpu() -> float:
+        r = resource.getrusage(resource.RUSAGE_CHILDREN)
+        return r.ru_utime + r.ru_stime
+
+    def cpu_timed(fn) -> float:
+        c0 = time.process_time()
+        fn()
+        return time.process_time() - c0
+
+    walls, cpus = [], []
     for _ in range(repeats):
+        c0 = children_cpu()
         t, _ = _timed(lambda: subprocess.run(cmd, check=True, capture_output=True))
         walls.append(t)
-    imp, _ = _timed(lambda: subprocess.run([sys.executable, "-c", "import emva.cli.bifurcation"],
-                                           check=True))
+        cpus.append(children_cpu() - c0)
+    c0 = children_cpu()
+    subprocess.run([sys.executable, "-c", "import emva.cli.bifurcation"], check=True)
+    imp = children_cpu() - c0
     analyse_orbits(params)
-    t_orbits, _ = _timed(lambda: analyse_orbits(params, OrbitOptions()))
+    t_orbits = cpu_timed(lambda: analyse_orbits(params, OrbitOptions()))
     gains = np.linspace(0.0, 30.0, 40)
-    t_df, _ = _timed(lambda: describing_function_estimate(params, gains))
-    t_df_ref, _ = _timed(lambda: _describing_reference(params, gains))
-    chains = {d: _timed(lambda d=d: run_chain(params, d, SweepOptions()))[0]
+    t_df = cpu_timed(lambda: describing_function_estimate(params, gains))
+    t_df_ref = cpu_timed(lambda: _describing_reference(params, gains))
+    chains = {d: cpu_timed(lambda d=d: run_chain(params, d, SweepOptions()))
               for d in ("forward", "backward")}
     wall = statistics.median(walls)
+    # on idle cores the command takes its start plus the busier worker's share
+    idle = imp + max(t_orbits + chains["forward"], chains["backward"])
     return {"command": "emva " + " ".join(cmd[3:]), "command_wall_median": wall,
-            "command_walls": walls, "goal_seconds": GOAL_SECONDS,
-            "goal_met": wall < GOAL_SECONDS, "import_and_start_seconds": imp,
-            "orbits_seconds": t_orbits, "describing_seconds": t_df,
-            "describing_reference_seconds": t_df_ref,
+            "command_walls": walls, "command_cpu_seconds_median": statistics.median(cpus),
+            "goal_seconds": GOAL_SECONDS, "goal_met": wall < GOAL_SECONDS,
+            "idle_machine_estimate_seconds": idle,
+            "import_and_start_cpu_seconds": imp,
+            "orbits_cpu_seconds": t_orbits, "describing_cpu_seconds": t_df,
+            "describing_reference_cpu_seconds": t_df_ref,
             "describing_speed_ratio": t_df_ref / t_df,
-            "chain_seconds": chains}
+            "chain_cpu_seconds": chains}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -210,14 +228,15 @@ def main(argv: list[str] | None = None) -> int:
         c = out["command"]
         print(f"{c['command']}: {c['command_wall_median']:.2f} s warm, median of "
               f"{len(c['command_walls'])} (goal < {GOAL_SECONDS:g} s: "
-              f"{'met' if c['goal_met'] else 'NOT met'})")
-        print(f"  where it goes: start and imports {c['import_and_start_seconds']:.2f} s; "
-              f"return-map analysis {c['orbits_seconds']:.2f} s (its describing-function "
-              f"estimate {c['describing_seconds']:.3f} s, by python-control's Nyquist "
-              f"intersections {c['describing_reference_seconds']:.2f} s: "
+              f"{'met' if c['goal_met'] else 'NOT met'}); {c['command_cpu_seconds_median']:.2f} "
+              f"s of CPU; on idle cores about {c['idle_machine_estimate_seconds']:.2f} s")
+        print(f"  where the CPU goes: start and imports {c['import_and_start_cpu_seconds']:.2f} "
+              f"s; return-map analysis {c['orbits_cpu_seconds']:.2f} s (its describing-function "
+              f"estimate {c['describing_cpu_seconds']:.3f} s, by python-control's Nyquist "
+              f"intersections {c['describing_reference_cpu_seconds']:.2f} s: "
               f"{c['describing_speed_ratio']:.0f}x); sweep chains "
-              + ", ".join(f"{k} {v:.2f} s" for k, v in c["chain_seconds"].items())
-              + " (run beside the analysis on the workers)")
+              + ", ".join(f"{k} {v:.2f} s" for k, v in c["chain_cpu_seconds"].items())
+              + " (beside the analysis on the workers)")
         print(f"full diagram: {out['runs']} runs, {out['points']} Poincaré points")
         print(f"  wall on {out['workers']} workers: {out['wall_seconds_median']:.2f} s median "
               f"(goal < {GOAL_SECONDS:g} s: {'met' if out['goal_met'] else 'NOT met'})")

@@ -129,3 +129,21 @@ def test_curve_points_match_the_one_parameter_analysis(atlas, params):
             if K is None or lm.K is None:
                 continue
             assert abs(K - lm.K) < 2e-2, (name, p, K, lm.K)
+
+
+def test_map_and_curves_on_dask_match_local(params, tmp_path):
+    distributed = pytest.importorskip("distributed")
+    from emva.bifurcation import make_runner
+
+    ps, ks = [0.9, 1.1], [4.0, 15.0, 25.0]
+    serial = brute_force_map(params, "friction.scale", ps, ks)
+    opts = AtlasOptions((0.9, 1.1), ("grazing",), tol=1e-3, steps=4)
+    local = design_atlas(params, "friction.scale", opts)
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
+                                  dashboard_address=None) as cluster:
+        with make_runner(scheduler=cluster.scheduler_address) as runner:
+            on_dask = brute_force_map(params, "friction.scale", ps, ks, runner=runner,
+                                      store=tmp_path / "dask.parquet")
+            curves = design_atlas(params, "friction.scale", opts, runner=runner)
+    assert on_dask.rows == serial.rows
+    assert curves.curves["grazing"].to_list() == local.curves["grazing"].to_list()
