@@ -41,9 +41,15 @@ def test_hopf_curve_is_the_closed_form(atlas, params):
     assert np.allclose(c.K, params["friction.Fs"] * c.p)
 
 
-def test_curves_agree_with_the_brute_force_map(atlas, params):
-    ps, ks = np.linspace(0.72, 1.28, 5), np.linspace(1.0, 29.0, 15)
-    amap = brute_force_map(params, "friction.scale", ps, ks)
+@pytest.mark.parametrize("param, p_range", [("friction.scale", (0.7, 1.3)),
+                                            pytest.param("magnet.Imax", (6.0, 24.0),
+                                                         marks=pytest.mark.slow),
+                                            ("friction.b", (1.0, 12.0))])
+def test_curves_agree_with_the_brute_force_map(param, p_range, params):
+    atlas = design_atlas(params, param, AtlasOptions(p_range, REGION_CURVES, tol=1e-3))
+    lo, hi = p_range
+    ps, ks = np.linspace(lo + 0.03 * (hi - lo), hi - 0.03 * (hi - lo), 5), np.linspace(1, 29, 15)
+    amap = brute_force_map(params, param, ps, ks)
     dk = ks[1] - ks[0]
     judged = 0
     for r in amap.rows:
@@ -115,20 +121,27 @@ def test_cli_atlas_bad_parameter(capsys):
 
 
 @pytest.mark.slow
-def test_curve_points_match_the_one_parameter_analysis(atlas, params):
-    # 10 values of p: the 1-D landmarks lie within the curve's brackets (plus the
-    # linear interpolation between curve points)
+def test_curve_points_match_the_one_parameter_analysis(params):
+    # at 10 values of p every curve has a point; the landmark of the one-parameter
+    # analysis there (what `emva bifurcation --no-sweep` prints) lies in its bracket
+    ps = tuple(float(p) for p in np.linspace(0.72, 1.28, 10))
+    res = design_atlas(params, "friction.scale",
+                       AtlasOptions((0.7, 1.3), REGION_CURVES + ("target_entry",), tol=1e-4,
+                                    p_points=ps))
     second = SecondParameter.of("friction.scale", params)
-    for p in np.linspace(0.72, 1.28, 10):
+    for p in ps:
         orb = analyse_orbits(second.apply(params, p),
-                             OrbitOptions(tol=1e-4, separatrix_points=8, describing_points=2,
+                             OrbitOptions(tol=1e-5, separatrix_points=8, describing_points=2,
                                           equilibrium_checks=1))
-        for name in ("fold", "grazing", "hopf"):
-            K = atlas.curves[name].at(p)
+        for name in ("fold", "sliding", "hopf", "grazing", "target_entry"):
+            curve = res.curves[name]
             lm = orb.landmarks[name]
-            if K is None or lm.K is None:
+            point = next((q for q in curve.points if abs(q.p - p) < 1e-12), None)
+            if point is None or lm.K is None:
                 continue
-            assert abs(K - lm.K) < 2e-2, (name, p, K, lm.K)
+            lo, hi = point.bracket
+            assert lo - 1e-9 <= lm.interval[1] and lm.interval[0] <= hi + 1e-9, \
+                (name, p, point, lm.interval)
 
 
 def test_map_and_curves_on_dask_match_local(params, tmp_path):

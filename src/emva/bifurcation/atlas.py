@@ -69,7 +69,10 @@ _MEETINGS = (
 
 @dataclass(frozen=True)
 class AtlasOptions:
-    """Range of the second parameter, gain range and curve tolerances."""
+    """Range of the second parameter, gain range and curve tolerances.
+
+    ``p_points``: values of ``p`` every continued curve must have a point at
+    (to compare with one-parameter analyses there)."""
 
     p_range: tuple[float, float]
     curves: tuple[str, ...] = CURVES
@@ -79,6 +82,7 @@ class AtlasOptions:
     steps: int = 12
     min_step: float = 1.0 / 256
     max_widen: float = 4.0
+    p_points: tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
         lo, hi = self.p_range
@@ -256,6 +260,11 @@ def _trace(task: tuple) -> tuple[str, int, list[CurvePoint], str, int]:
         p_next = cur.p + direction * dp
         if (p_next - p_end) * direction > 0:
             p_next = p_end
+        # land on every requested value of p on the way
+        ahead = [q for q in opts.p_points
+                 if (q - cur.p) * direction > 1e-12 and (p_next - q) * direction > 1e-12]
+        if ahead:
+            p_next = min(ahead, key=lambda q: abs(q - cur.p))
         slope = ((pts[-1].K - pts[-2].K) / (pts[-1].p - pts[-2].p)) if len(pts) > 1 else 0.0
         K_pred = cur.K + slope * (p_next - cur.p)
         try:
