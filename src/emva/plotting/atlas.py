@@ -20,21 +20,34 @@ def plot_atlas(result, path=None):
     fig, ax = new_figure(1, 1, width=11, height=6)
     o = result.options
     p_lo, p_hi = o.p_range
+    from matplotlib.colors import ListedColormap
+
+    names = sorted(REGION_COLORS)
+    cmap = ListedColormap([REGION_COLORS[n] for n in names])
+    shown: set[str] = set()
     if result.map is not None and len(result.map):
+        # the brute-force cells, each a tile of the grid; unsettled cells marked x
         rows = result.map.rows
+        ps = sorted({r["p"] for r in rows})
+        ks = sorted({r["K"] for r in rows})
+        idx = np.full((len(ks), len(ps)), np.nan)
         for r in rows:
-            ax.plot(r["p"], r["K"], "s", ms=5, color=REGION_COLORS.get(r["region"], "w"),
-                    mec="0.6" if r["settled"] else "k", mew=0.3 if r["settled"] else 1.0)
+            idx[ks.index(r["K"]), ps.index(r["p"])] = names.index(r["region"])
+            shown.add(r["region"])
+            if not r["settled"]:
+                ax.plot(r["p"], r["K"], "x", color="k", ms=4, mew=0.8)
+        ax.pcolormesh(ps, ks, idx, cmap=cmap, vmin=-0.5, vmax=len(names) - 0.5,
+                      shading="nearest", rasterized=True)
+        title = "design atlas over the brute-force map (codimension-two points: stars)"
     else:
         ps = np.linspace(p_lo, p_hi, 161)
         ks = np.linspace(o.kmin, o.kmax, 241)
-        names = sorted(REGION_COLORS)
-        idx = np.array([[names.index(regions_at(result, p, K)) for p in ps] for K in ks])
-        from matplotlib.colors import ListedColormap
-
-        cmap = ListedColormap([REGION_COLORS[n] for n in names])
+        grid = [[regions_at(result, p, K) for p in ps] for K in ks]
+        shown = {g for row in grid for g in row}
+        idx = np.array([[names.index(g) for g in row] for row in grid])
         ax.pcolormesh(ps, ks, idx, cmap=cmap, vmin=-0.5, vmax=len(names) - 0.5,
                       shading="nearest", rasterized=True)
+        title = "design atlas, regions from the curves (codimension-two points: stars)"
     for name, c in result.curves.items():
         color, ls = _CURVE_STYLE.get(name, ("k", "-"))
         ax.plot(c.p, c.K, ls, color=color, lw=1.4, label=name)
@@ -56,9 +69,10 @@ def plot_atlas(result, path=None):
     ax.axvline(nominal, color="0.3", lw=0.6)
     for c2 in result.codim2:
         ax.plot(c2.p, c2.K, "*", color="k", ms=9)
-    for name, color in REGION_COLORS.items():
-        ax.plot([], [], "s", color=color, label=f"region {name}")
+    for name in names:
+        if name in shown:
+            ax.plot([], [], "s", color=REGION_COLORS[name], label=f"region {name}")
     ax.set(xlabel=result.second.label(), ylabel="K (N)", xlim=(p_lo, p_hi),
-           ylim=(o.kmin, o.kmax), title="design atlas (codimension-two points: stars)")
+           ylim=(o.kmin, o.kmax), title=title)
     ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
     return save_figure(fig, path)
