@@ -123,8 +123,40 @@ def test_degenerate_valves_have_the_expected_scenarios():
     ["bifurcation", "--no-sweep", "--json", "--workers", "1", "--set", "friction.Fc=0",
      "--set", "friction.Fs=0"],
     ["portrait", "--K", "10", "--json", "--set", "friction.b=0"],
+    # before: OverflowError in the separatrix's Stribeck term
+    ["portrait", "--K", "4.5", "--json", "--set", "friction.vs=1e-5"],
 ])
 def test_degenerate_valves_exit_zero(argv, capsys):
     # before: ZeroDivisionError in the describing function; "control.K = -1e-05"
     assert main(argv) == 0
     json.loads(capsys.readouterr().out)
+
+
+def _random_valves(n: int, seed: int = 7):
+    rng = np.random.default_rng(seed)
+    base = load_params()
+    for _ in range(n):
+        fs = rng.uniform(0, 25)
+        over = {"friction.Fs": fs, "friction.Fc": rng.uniform(0, 1) * fs,
+                "friction.b": rng.uniform(0, 20), "friction.vs": 10 ** rng.uniform(-5, -1),
+                "plant.k": rng.uniform(5e4, 2e5), "plant.m": rng.uniform(0.05, 0.3),
+                "magnet.Imax": rng.uniform(4, 25), "impact.r": rng.uniform(0, 0.95)}
+        over["control.catch_current"] = min(base["control.catch_current"],
+                                            over["magnet.Imax"])
+        yield over
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("over", list(_random_valves(14)))
+def test_random_valves_agree_with_brute_force(over):
+    # friction, damping, Stribeck layer, spring, mass, current limit and restitution
+    # all drawn at random: the scenario is read, never assumed
+    orb = analyse_orbits(load_params().replace(over), LIGHT)
+    marks = [lm.K for lm in orb.landmarks.values() if lm.K is not None]
+    marks += [r.interval[0] for r in orb.regions]
+    for K in np.linspace(0.25, 29.75, 25):
+        if any(abs(K - m) < MARGIN for m in marks):
+            continue
+        cell = classify_gain(orb.params, float(K))
+        if cell.settled:
+            assert cell.region == _region_at(orb.regions, K).name, (over, K, cell.to_dict())

@@ -478,8 +478,11 @@ def _meetings(curves: dict[str, LandmarkCurve]) -> list[Codim2Point]:
 
 
 def regions_at(result: AtlasResult, p: float, K: float) -> str | None:
-    """The region the curves give at ``(p, K)`` (birth at the fold, else at the
-    sliding point; death at the grazing; collapse at the Hopf curve)."""
+    """The region the curves give at ``(p, K)``: the stable cycle is born at the
+    fold, else at the sliding point (born on the set's edge), else at the Hopf
+    point (born from ``x0``, as without a Stribeck dip); it dies at the grazing;
+    the set collapses at the Hopf curve. A valve without any stable cycle (no
+    viscous damping) is beyond what the curves alone can tell."""
     from .scenario import region_name
 
     c = result.curves
@@ -488,6 +491,8 @@ def regions_at(result: AtlasResult, p: float, K: float) -> str | None:
     birth = c["fold"].at(p) if "fold" in c else None
     if birth is None and "sliding" in c:
         birth = c["sliding"].at(p)
+    if birth is None:
+        birth = hopf
     rest = hopf is None or K < hopf
     impact = graze is not None and K >= graze
     cycle = birth is not None and K >= birth and not impact

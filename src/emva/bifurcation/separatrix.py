@@ -137,7 +137,9 @@ def edge_orbit(params: Params, K: float, *, side: int = -1, saturate: bool = Tru
             u = min(K, float(upper)) if s > 0 else -min(K, -float(lower))
         w = s * v
         q = abs(w / f["vs"]) ** f["delta"]
-        friction = s * (f["Fc"] + (f["Fs"] - f["Fc"]) * math.exp(-q if w >= 0 else q)) \
+        # w < 0 only in rejected trial steps: the continuation of the Stribeck
+        # term there is capped (a thin layer, tiny vs, would overflow exp)
+        friction = s * (f["Fc"] + (f["Fs"] - f["Fc"]) * math.exp(-q if w >= 0 else min(q, 50.0))) \
             + f["b"] * v
         return [v, (-k * (x - x0) - friction + u) / m]
 
