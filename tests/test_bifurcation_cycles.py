@@ -183,3 +183,12 @@ def test_describing_function_without_damping_or_friction():
     # pure viscous damping: one stable cycle with velocity amplitude 4 K / (pi b)
     (cyc,) = est.cycles
     assert cyc.stable and cyc.V == pytest.approx(4 * 5.0 / (math.pi * 7.5), rel=1e-9)
+
+
+@pytest.mark.parametrize("a", [1e2, 1e4, 1e7])
+def test_stribeck_integral_for_large_amplitudes(a):
+    from emva.bifurcation.describing import _stribeck_integral
+
+    # far above the Stribeck velocity only t ~ 1/a matters: 2/a^2 (delta = 1), 1/a^2 (2)
+    assert _stribeck_integral(a, 1.0) == pytest.approx(2 / a**2, rel=1e-3)
+    assert _stribeck_integral(a, 2.0) == pytest.approx(1 / a**2, rel=1e-3)

@@ -45,8 +45,14 @@ def friction_gain(params: Params, K: float, V: float) -> float:
 @lru_cache(maxsize=65536)
 def _stribeck_integral(a: float, delta: float) -> float:
     """``int_0^pi exp(-(a sin t)^delta) sin t dt`` (cached: it does not depend on K)."""
-    value, _ = quad(lambda th: math.exp(-(a * math.sin(th)) ** delta) * math.sin(th),
-                    0.0, 0.5 * math.pi, limit=200)
+    def f(th: float) -> float:
+        return math.exp(-(a * math.sin(th)) ** delta) * math.sin(th)
+
+    # for a large amplitude (a >> 1) the integrand lives within ~1/a of 0: split there
+    cut = min(0.5 * math.pi, 40.0 / a) if a > 0 else 0.5 * math.pi
+    value, _ = quad(f, 0.0, cut, limit=200)
+    if cut < 0.5 * math.pi:
+        value += quad(f, cut, 0.5 * math.pi, limit=200)[0]
     return 2.0 * value
 
 
