@@ -540,6 +540,8 @@ def design_atlas(params: Params, param: str, options: AtlasOptions, *,
     """Continue each landmark in the second parameter ``param`` over ``options.p_range``."""
     second = SecondParameter.of(param, params)
     p_lo, p_hi = options.p_range
+    for end in (p_lo, p_hi):
+        second.apply(params, end)  # a range outside the key's bounds fails here, in one line
     p0 = min(max(second.nominal, p_lo), p_hi)
     base = second.apply(params, p0)
     seeds, states, absent, scenario = _nominal_points(base, options, options.tol)
