@@ -153,8 +153,8 @@ class Progress:
               parts: Sequence[str] | None = None) -> Stage:
         """A new stage. Stages do not nest: while one is open, the batches
         run inside it count nothing of their own (its owner counts, e.g. per
-        generation of a genetic algorithm)."""
-        if self._open:
+        generation of a genetic algorithm). A stage of no tasks shows nothing."""
+        if self._open or not total:  # nested, or nothing to do: nothing to show
             return _Within(self, name, total, unit, parts)
         return Stage(self, name, total, unit, parts)
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from ..bifurcation import OrbitOptions, SweepOptions, bifurcation_analysis
-from ..digital import compare_diagrams
 from ..errors import EmvaInputError
 from ._common import (
     PLOT_SUFFIXES,
@@ -84,6 +83,8 @@ def run(args) -> int:
                                      sweep=sweep, orbits=orbits, runner=runner, store=store)
     bench = []
     if args.digital:
+        from ..digital import compare_diagrams  # the bench's modules load only when asked
+
         with runner.progress.stage("digital sweeps", len(study.diagrams), "diagram") as st:
             for d in study.diagrams:
                 bench.append(compare_diagrams(d.params, d.table, directions, sweep,
