@@ -13,7 +13,9 @@ from __future__ import annotations
 
 import math
 import tomllib
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Iterator, Mapping
+from contextlib import contextmanager
+from contextvars import ContextVar
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -30,7 +32,27 @@ __all__ = [
     "available_presets",
     "load_params",
     "parse_override",
+    "recording_reads",
 ]
+
+# Sections read while a recording is active (see :func:`recording_reads`).
+_READS: ContextVar[set[str] | None] = ContextVar("emva_param_reads", default=None)
+
+
+@contextmanager
+def recording_reads() -> Iterator[set[str]]:
+    """Collect the names of the parameter sections read inside the block.
+
+    Every read through ``params["section.key"]`` or ``params.section`` of any
+    parameter set (derived ones included) is recorded; a cache keyed by the
+    sections a computation declares can so check the declaration.
+    """
+    reads: set[str] = set()
+    token = _READS.set(reads)
+    try:
+        yield reads
+    finally:
+        _READS.reset(token)
 
 
 @dataclass(frozen=True)
@@ -216,6 +238,9 @@ class Params:
     # -- access ---------------------------------------------------------
     def __getitem__(self, dotted: str) -> Any:
         section, _, key = dotted.partition(".")
+        reads = _READS.get()
+        if reads is not None:
+            reads.add(section)
         try:
             return self.values[section][key]
         except KeyError:
@@ -224,6 +249,9 @@ class Params:
     def __getattr__(self, section: str) -> Mapping[str, Any]:
         if section.startswith("_") or section not in SCHEMA:
             raise AttributeError(section)
+        reads = _READS.get()
+        if reads is not None:
+            reads.add(section)
         return self.values[section]
 
     @property

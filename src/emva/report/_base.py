@@ -1,7 +1,8 @@
-"""Building blocks of the report: sections, their outputs and the cache."""
+"""Building blocks of the report: sections, their outputs and their cache keys."""
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 from collections.abc import Callable
@@ -46,8 +47,10 @@ class Section:
     """One part of the report.
 
     ``depends_on`` lists the parameter sections its result depends on: the
-    cache key is made of those values and the settings, so editing a
-    parameter recomputes only the sections that read it.
+    cache key is made of those values, the settings and the code of the
+    package, so editing a parameter recomputes only the sections that read
+    it. The report records the sections each computation actually reads, and
+    the tests check them against this declaration.
     """
 
     name: str
@@ -60,74 +63,40 @@ class Section:
         values = params.to_dict()
         relevant = {s: values.get(s, {}) for s in self.depends_on}
         if "magnet" in self.depends_on and params["magnet.law"] == "table":
-            relevant["magnet"] = dict(relevant["magnet"], table=params.digest())
+            # the map's content, not its file name
+            relevant["magnet"] = dict(relevant["magnet"],
+                                      table=_file_digest(params.table_path()))
         blob = json.dumps({"section": self.name, "settings": self.settings(quick),
-                           "params": relevant, "version": _version(),
-                           "code": _code_digest(self.compute)}, sort_keys=True, default=str)
+                           "params": relevant, "code": code_digest()},
+                          sort_keys=True, default=str)
         return hashlib.sha256(blob.encode()).hexdigest()[:20]
 
 
-def _code_digest(func: Callable) -> str:
-    """Hash of the section's source: results computed by other code are stale."""
-    import inspect
-
+def _file_digest(path: Path) -> str:
     try:
-        text = inspect.getsource(func)
-    except (OSError, TypeError):
-        return "unknown"
-    return hashlib.sha256(text.encode()).hexdigest()[:12]
+        return hashlib.sha256(path.read_bytes()).hexdigest()
+    except OSError:
+        return "missing"
 
 
-def _version() -> str:
+@functools.cache
+def code_digest() -> str:
+    """Digest of the package's version and source: results of other code are stale.
+
+    Every section runs the simulators and analyses below it, so the whole
+    package (modules and bundled presets) counts as its code.
+    """
     from .. import __version__
 
-    return __version__
+    return f"{__version__}-{source_digest(Path(__file__).resolve().parent.parent)}"
 
 
-class SectionCache:
-    """Section results stored as JSON beside the report, keyed by their inputs."""
-
-    def __init__(self, folder: Path):
-        self.folder = folder
-
-    def _path(self, name: str) -> Path:
-        return self.folder / f"{name}.json"
-
-    def load(self, name: str, key: str, figure_dir: Path) -> SectionOutput | None:
-        path = self._path(name)
-        try:
-            data = json.loads(path.read_text())
-        except (OSError, ValueError):
-            return None
-        if data.get("key") != key:
-            return None
-        figures = [Figure(f["name"], f["caption"]) for f in data["figures"]]
-        for f in figures:
-            if not (figure_dir / f"{f.name}.png").exists():
-                return None
-        return SectionOutput(
-            paragraphs=data["paragraphs"], figures=figures,
-            tables=[Table(t["name"], t["caption"], t["columns"], t["rows"])
-                    for t in data["tables"]],
-            numbers=data["numbers"])
-
-    def store(self, name: str, key: str, out: SectionOutput) -> None:
-        self.folder.mkdir(parents=True, exist_ok=True)
-        data = {"key": key, "paragraphs": out.paragraphs,
-                "figures": [{"name": f.name, "caption": f.caption} for f in out.figures],
-                "tables": [{"name": t.name, "caption": t.caption, "columns": t.columns,
-                            "rows": t.rows} for t in out.tables],
-                "numbers": out.numbers}
-        tmp = self._path(name).with_suffix(".tmp")
-        tmp.write_text(json.dumps(data, default=_json_default))
-        tmp.replace(self._path(name))
-
-
-def _json_default(obj: Any) -> Any:
-    import numpy as np
-
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    return str(obj)
+def source_digest(root: Path) -> str:
+    """Digest of the ``.py``, ``.toml`` and ``.csv`` files under ``root``, by path and content."""
+    h = hashlib.sha256()
+    files = sorted(p for p in root.rglob("*") if p.suffix in (".py", ".toml", ".csv")
+                   and "__pycache__" not in p.parts and p.is_file())
+    for p in files:
+        h.update(p.relative_to(root).as_posix().encode() + b"\0")
+        h.update(hashlib.sha256(p.read_bytes()).digest())
+    return h.hexdigest()[:16]

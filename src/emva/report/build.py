@@ -2,17 +2,22 @@
 
 from __future__ import annotations
 
-import csv
+import signal
 import sys
+import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..params import Params
-from ._base import SectionCache, SectionOutput, Table
+from ..errors import EmvaInputError
+from ..params import Params, recording_reads
+from ._base import SectionOutput, Table
+from ._cache import ReportFolder, notice, write_atomic, write_csv
 from ._html import render_page
+from ._lock import FolderLock
 from .sections import SECTIONS, comparison_table
 
 __all__ = ["ReportResult", "build_report"]
@@ -27,19 +32,23 @@ class ReportResult:
     seconds: float
 
 
-def _run_section(name: str, params: Params, quick: bool, fig_dir: str) -> SectionOutput:
-    """Compute one section in a worker and save its figures (PNG and SVG)."""
-    import matplotlib.pyplot as plt
+def _run_section(name: str, params: Params, quick: bool, out_dir: str, key: str) -> str:
+    """Compute one section (in a worker) and stage it whole: figures, tables, entry."""
+    from ..plotting._style import close_figure, write_reproducible
+
+    def save(fig, path: Path) -> None:
+        write_reproducible(fig, path, dpi=110)
 
     section = next(s for s in SECTIONS if s.name == name)
-    out = section.compute(params, section.settings(quick))
-    for f in out.figures:
-        if f.figure is not None:
-            for suffix in (".png", ".svg"):
-                f.figure.savefig(Path(fig_dir) / f"{f.name}{suffix}", dpi=110)
-            plt.close(f.figure)
-            f.figure = None
-    return out
+    with recording_reads() as reads:
+        out = section.compute(params, section.settings(quick))
+    try:
+        ReportFolder(out_dir).stage(name, key, out, reads, save)
+    finally:
+        for f in out.figures:
+            if f.figure is not None:
+                close_figure(f.figure)
+    return name
 
 
 def _warm_up(kernel: str) -> float:
@@ -75,39 +84,64 @@ def build_report(
     workers: int | None = None,
     progress: Callable[[str], None] | None = _stderr_progress,
     sections: list[str] | None = None,
+    wait: float = 0.0,
 ) -> ReportResult:
     """Write ``out_dir/index.html`` with figures (PNG, SVG) and tables (CSV).
 
-    Sections whose inputs (the parameters they read and the settings) have
-    not changed since the last run in ``out_dir`` are reused from its cache.
+    Sections whose inputs (the parameters they read, the settings and the
+    package's code) have not changed since the last run in ``out_dir`` are
+    reused from its cache, and so are the finished sections of an
+    interrupted run. Each computed section is published whole, its figures,
+    tables and cache entry together, once every section is done. One report
+    writes into a folder at a time: another one waits ``wait`` seconds, then
+    :class:`~emva.report.FolderBusyError`.
     """
     start = time.perf_counter()
-    say = progress or (lambda _m: None)
     out = Path(out_dir)
-    fig_dir, tab_dir = out / "figures", out / "tables"
-    for d in (fig_dir, tab_dir):
-        d.mkdir(parents=True, exist_ok=True)
-    cache = SectionCache(out / ".cache")
+    if out.exists() and not out.is_dir():
+        raise EmvaInputError(f"{out}: exists and is not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise EmvaInputError(f"{out}: cannot create the output folder ({exc.strerror})") from None
+    with FolderLock(out, wait=wait) as lock:
+        if lock.stale_owner:
+            notice(f"took over the lock of a run that ended without releasing it "
+                   f"({lock.stale_owner})")
+        return _build_locked(params, out, quick=quick, workers=workers,
+                             say=progress or (lambda _m: None), sections=sections, start=start)
+
+
+def _build_locked(params: Params, out: Path, *, quick: bool, workers: int | None,
+                  say: Callable[[str], None], sections: list[str] | None,
+                  start: float) -> ReportResult:
+    folder = ReportFolder(out)
+    folder.prepare()  # the cache's own folder problems, before any work
     chosen = [s for s in SECTIONS if sections is None or s.name in sections]
     keys = {s.name: s.cache_key(params, quick) for s in chosen}
     results: dict[str, SectionOutput] = {}
+    to_publish: list[str] = []
     todo = []
     for s in chosen:
-        hit = cache.load(s.name, keys[s.name], fig_dir)
+        hit = folder.published(s.name, keys[s.name])
+        if hit is None:
+            hit = folder.staged_output(s.name, keys[s.name])
+            if hit is not None:
+                to_publish.append(s.name)
         if hit is None:
             todo.append(s)
         else:
             results[s.name] = hit
             say(f"[cached]   {s.title}")
     n_done = 0
+    fig_dir = str(out)
     say(f"computing {len(todo)} of {len(chosen)} sections"
         f"{' (quick mode)' if quick else ''}...")
     if todo:
         if workers == 1 or len(todo) == 1:
             for s in todo:
                 t0 = time.perf_counter()
-                results[s.name] = _run_section(s.name, params, quick, str(fig_dir))
-                cache.store(s.name, keys[s.name], results[s.name])
+                _run_section(s.name, params, quick, fig_dir, keys[s.name])
                 n_done += 1
                 say(f"[{n_done}/{len(todo)}]    {s.title} ({time.perf_counter() - t0:.1f} s)")
         else:
@@ -116,29 +150,33 @@ def build_report(
                                        else [])
                 warm = list(pool.map(_warm_up, kernels))
                 say(f"simulators ready ({max(warm):.1f} s)")
-                futures = {pool.submit(_run_section, s.name, params, quick, str(fig_dir)): s
-                           for s in todo}
+                futures = {pool.submit(_run_section, s.name, params, quick, fig_dir,
+                                       keys[s.name]): s for s in todo}
                 for fut in as_completed(futures):
                     s = futures[fut]
-                    results[s.name] = fut.result()
-                    cache.store(s.name, keys[s.name], results[s.name])
+                    fut.result()
                     n_done += 1
                     say(f"[{n_done}/{len(todo)}]    {s.title} "
                         f"({time.perf_counter() - start:.1f} s elapsed)")
+    for s in todo:
+        staged = folder.staged_output(s.name, keys[s.name])
+        if staged is None:  # pragma: no cover - a section just staged is intact
+            raise RuntimeError(f"section {s.name}: its staged result is not readable")
+        results[s.name] = staged
+        to_publish.append(s.name)
     numbers: dict = {}
-    for r in results.values():
-        numbers.update(r.numbers)
+    for s in chosen:
+        numbers.update(results[s.name].numbers)
     is_preset = params.source.startswith("preset dibernardo2012") and _is_pristine(params)
     comparison = comparison_table(numbers, params, is_preset)
-    for s in chosen:
-        for t in results[s.name].tables:
-            _write_csv(tab_dir / f"{t.name}.csv", t)
-    _write_csv(tab_dir / f"{comparison.name}.csv", comparison)
     page = render_page(params, [(s, results[s.name]) for s in chosen], comparison, quick)
     index = out / "index.html"
-    tmp = index.with_suffix(".tmp")
-    tmp.write_text(page, encoding="utf-8")
-    tmp.replace(index)
+    with _interrupt_deferred():  # a few renames: not to be cut in the middle
+        for name in to_publish:
+            folder.publish(name)
+        write_atomic(out / "tables" / f"{comparison.name}.csv",
+                     lambda p: write_csv(p, comparison.columns, comparison.rows))
+        write_atomic(index, lambda p: p.write_text(page, encoding="utf-8"))
     seconds = time.perf_counter() - start
     say(f"report: {index} ({seconds:.1f} s)")
     return ReportResult(index=index, computed=[s.name for s in todo],
@@ -146,14 +184,24 @@ def build_report(
                         comparison=comparison, seconds=seconds)
 
 
+@contextmanager
+def _interrupt_deferred() -> Iterator[None]:
+    """Hold a Ctrl-C that arrives inside the block until its end."""
+    if (threading.current_thread() is not threading.main_thread()
+            or signal.getsignal(signal.SIGINT) is not signal.default_int_handler):
+        yield
+        return
+    caught: list[int] = []
+    signal.signal(signal.SIGINT, lambda signum, _frame: caught.append(signum))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+    if caught:
+        raise KeyboardInterrupt
+
+
 def _is_pristine(params: Params) -> bool:
     from ..params import load_params
 
     return params.digest() == load_params(preset="dibernardo2012").digest()
-
-
-def _write_csv(path: Path, table: Table) -> None:
-    with path.open("w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(table.columns)
-        w.writerows(table.rows)
