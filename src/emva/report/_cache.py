@@ -112,8 +112,7 @@ class ReportFolder:
               save_figure: Any) -> None:
         """Write a computed section under ``staged/<name>`` (rule 1).
 
-        ``save_figure(figure, path)`` writes one figure file; the figures of
-        ``out`` are released once written.
+        ``save_figure(figure, path)`` writes one figure file.
         """
         tmp = self.staged / f".{name}.{os.getpid()}.{uuid.uuid4().hex[:8]}"
         (tmp / "figures").mkdir(parents=True)
@@ -124,7 +123,6 @@ class ReportFolder:
                 rel = f"figures/{f.name}{suffix}"
                 save_figure(f.figure, tmp / rel)
                 files[rel] = file_digest(tmp / rel)
-            f.figure = None
         entry = make_entry(name, key, out, reads, {})
         for t in entry["output"]["tables"]:
             rel = f"tables/{t['name']}.csv"
@@ -179,7 +177,9 @@ def read_entry(path: Path, name: str) -> tuple[dict | None, str | None]:
         entry = json.loads(path.read_text(encoding="utf-8"))
     except IsADirectoryError:
         return None, "is a folder"
-    except (OSError, UnicodeError) as exc:
+    except UnicodeError:
+        return None, "is not UTF-8 text"
+    except OSError as exc:
         return None, f"cannot be read ({exc.strerror or exc})"
     except ValueError:
         return None, "is not valid JSON"

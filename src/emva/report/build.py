@@ -48,6 +48,7 @@ def _run_section(name: str, params: Params, quick: bool, out_dir: str, key: str)
         for f in out.figures:
             if f.figure is not None:
                 close_figure(f.figure)
+                f.figure = None
     return name
 
 
