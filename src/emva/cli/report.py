@@ -14,7 +14,8 @@ def register(sub) -> None:
         "report", help="write the whole analysis as an HTML page with figures and tables",
         description="Compute every section of the paper for a parameter set and write "
         "DIR/index.html, figures (PNG, SVG) and tables (CSV). Unchanged sections are reused "
-        "from the previous run in DIR.")
+        "from the previous run in DIR, and so are the finished sections of an interrupted "
+        "one; one report at a time writes into DIR.")
     add_param_args(p)
     p.add_argument("--out", metavar="DIR", default="report", help="output folder (report)")
     p.add_argument("--quick", action="store_true",

@@ -41,6 +41,8 @@ from ..errors import EmvaInputError
 from ._base import Figure, SectionOutput, Table
 
 FORMAT = 1  # of the entries; entries of another format are recomputed
+_JSON_TYPES = {list: "an array", type(None): "null", str: "a string", int: "a number",
+               float: "a number", bool: "a boolean"}
 _FIELDS = ("format", "section", "key", "files", "output", "reads", "digest")
 
 
@@ -184,7 +186,7 @@ def read_entry(path: Path, name: str) -> tuple[dict | None, str | None]:
     except ValueError:
         return None, "is not valid JSON"
     if not isinstance(entry, dict):
-        return None, f"is not a JSON object ({type(entry).__name__})"
+        return None, f"is not a JSON object ({_JSON_TYPES.get(type(entry), 'other')})"
     missing = [f for f in _FIELDS if f not in entry]
     if missing:
         return None, f"lacks {', '.join(missing)}"
