@@ -146,15 +146,19 @@ def _lock_owner(out: Path) -> str:
         return ""
 
 
-def _interrupt_after_first_staged(proc: subprocess.Popen, out: Path) -> str:
-    """Wait until ``proc`` has finished one section, send SIGINT; the section's name."""
+def _interrupt_after_first_staged(proc: subprocess.Popen, out: Path, *,
+                                  group: bool = True) -> str:
+    """Wait until ``proc`` has finished one section, send SIGINT; the section's name.
+
+    To the process group as Ctrl-C does, or (``group=False``) to ``proc`` only.
+    """
     staged = out / ".cache" / "staged"
     give_up = time.monotonic() + 900  # a guard against a hang, not a measured time
     while time.monotonic() < give_up and proc.poll() is None:
         done = [p.parent.name for p in staged.glob("*/entry.json")
                 if not p.parent.name.startswith(".")] if staged.is_dir() else []
         if done:
-            os.killpg(proc.pid, signal.SIGINT)
+            (os.killpg if group else os.kill)(proc.pid, signal.SIGINT)
             _, err = proc.communicate(timeout=600)
             assert proc.returncode == 130, err
             assert err.strip().splitlines()[-1] == "emva: interrupted"
@@ -164,24 +168,38 @@ def _interrupt_after_first_staged(proc: subprocess.Popen, out: Path) -> str:
     pytest.fail(f"no section finished; exit status {proc.poll()}: {proc.stderr.read()}")
 
 
+def _report_script(out: Path, overrides: dict, workers: int, sections: list[str]) -> list[str]:
+    """A report run in a subprocess: the command line's status and last line on Ctrl-C."""
+    return [sys.executable, "-c", (
+        "import sys, emva\nfrom emva.report import build_report\n"
+        f"params = emva.load_params()\nparams = params.replace({overrides!r}) if "
+        f"{bool(overrides)} else params\n"
+        "try:\n"
+        f"    build_report(params, {str(out)!r}, quick=True, workers={workers}, "
+        f"sections={sections!r})\n"
+        "except KeyboardInterrupt:\n"
+        "    print('emva: interrupted', file=sys.stderr)\n    sys.exit(130)\n")]
+
+
 def test_an_interrupted_report_of_other_parameters_publishes_none_of_their_files(
         quick_report, tmp_path, capsys):
     # before: the preset report run again after an interrupted Fc = 4.4 run
-    # reused six sections and published seven figures of the Fc = 4.4 valve
+    # reused six sections and published seven figures of the Fc = 4.4 valve: a
+    # section still running in the pool at the interrupt wrote its figures, not
+    # its cache entry, and the preset's entry then vouched for them
     clean, _ = quick_report
     out = tmp_path / "X"
     shutil.copytree(clean, out)
-    proc = _start([sys.executable, "-c", "import sys; from emva.cli import main; "
-                   "sys.exit(main())", "report", "--quick", "--out", str(out),
-                   "--set", "friction.Fc=4.4", "--workers", "1"])
+    # two sections in the pool (magnet is the preset's): the interrupt, to the
+    # main process only, comes while keyon is still running in its worker
+    proc = _start(_report_script(out, {"friction.Fc": 4.4}, 2, ["model", "magnet", "keyon"]))
     # a second writer meanwhile is refused, in one line
     while proc.poll() is None and not _lock_owner(out):
         time.sleep(0.05)
     code = main(["report", "--quick", "--out", str(out)])
     err = capsys.readouterr().err.strip()
     assert code == 2 and "another emva report" in err and len(err.splitlines()) == 1
-    finished = _interrupt_after_first_staged(proc, out)
-    assert finished == "model"
+    _interrupt_after_first_staged(proc, out, group=False)
     names = [s.name for s in SECTIONS]
     assert _vouched(out, names) == _vouched(clean, names)
     again = build_report(emva.load_params(), out, quick=True, progress=None)
@@ -194,13 +212,7 @@ def test_an_interrupted_report_resumes_with_every_finished_section(quick_report,
     clean, _ = quick_report
     out = tmp_path / "Y"
     subset = ["model", "magnet", "keyon"]
-    script = ("import sys, emva\nfrom emva.report import build_report\n"
-              "try:\n"
-              f"    build_report(emva.load_params(), {str(out)!r}, quick=True, workers=1, "
-              f"sections={subset!r})\n"
-              "except KeyboardInterrupt:\n"
-              "    print('emva: interrupted', file=sys.stderr)\n    sys.exit(130)\n")
-    finished = _interrupt_after_first_staged(_start([sys.executable, "-c", script]), out)
+    finished = _interrupt_after_first_staged(_start(_report_script(out, {}, 1, subset)), out)
     assert not (out / "index.html").exists()
     result = build_report(emva.load_params(), out, quick=True, progress=None, workers=1,
                           sections=subset)
@@ -215,3 +227,18 @@ def test_an_interrupted_report_resumes_with_every_finished_section(quick_report,
     assert _page(out) == _page(fresh)
     assert (out / "tables" / "paper_comparison.csv").read_bytes() == (
         fresh / "tables" / "paper_comparison.csv").read_bytes()
+
+
+def test_the_same_values_from_a_file_reuse_the_sections_and_name_their_source(tmp_path):
+    # before: Table I's text named the source, which is not in the cache key, so
+    # the preset's text was reused for a file with the same values
+    preset = emva.load_params()
+    build_report(preset, tmp_path, quick=True, progress=None, sections=["model"], workers=1)
+    path = tmp_path / "myvalve.toml"
+    path.write_text(preset.to_toml())
+    from_file = emva.load_params(path)
+    result = build_report(from_file, tmp_path, quick=True, progress=None, sections=["model"],
+                          workers=1)
+    assert result.reused == ["model"]
+    page = (tmp_path / "index.html").read_text()
+    assert str(path) in page and "preset dibernardo2012" not in page

@@ -28,9 +28,12 @@ def compute_model(params: Params, settings: dict) -> SectionOutput:
                 continue
             rows.append([f"{section}.{key.name}", value, key.unit, key.doc])
     prov = params["meta.provenance"] or "given by the user's parameter file"
+    # where the values came from is on the page's header: the cached text
+    # depends on the values only
+    name = params["meta.name"]
     text = [
-        f"Parameter set: <b>{html.escape(params['meta.name'] or params.source)}</b> "
-        f"({html.escape(params.source)}, digest <code>{params.digest()}</code>).",
+        (f"Parameter set: <b>{html.escape(name)}</b>, digest " if name else
+         "Parameter set digest ") + f"<code>{params.digest()}</code>.",
         f"Provenance: {html.escape(prov)}.",
         "Model (eqs. 1-5): m dv/dt = -k (x - x0) - Ff(v) + u on x_min &le; x &le; x_max, "
         "x0 = xM/2; Stribeck friction set-valued at rest (stick while the needed force is "
