@@ -135,14 +135,14 @@ def _build_locked(params: Params, out: Path, *, quick: bool, workers: int | None
             results[s.name] = hit
             say(f"[cached]   {s.title}")
     n_done = 0
-    fig_dir = str(out)
+    out_path = str(out)
     say(f"computing {len(todo)} of {len(chosen)} sections"
         f"{' (quick mode)' if quick else ''}...")
     if todo:
         if workers == 1 or len(todo) == 1:
             for s in todo:
                 t0 = time.perf_counter()
-                _run_section(s.name, params, quick, fig_dir, keys[s.name])
+                _run_section(s.name, params, quick, out_path, keys[s.name])
                 n_done += 1
                 say(f"[{n_done}/{len(todo)}]    {s.title} ({time.perf_counter() - t0:.1f} s)")
         else:
@@ -151,7 +151,7 @@ def _build_locked(params: Params, out: Path, *, quick: bool, workers: int | None
                                        else [])
                 warm = list(pool.map(_warm_up, kernels))
                 say(f"simulators ready ({max(warm):.1f} s)")
-                futures = {pool.submit(_run_section, s.name, params, quick, fig_dir,
+                futures = {pool.submit(_run_section, s.name, params, quick, out_path,
                                        keys[s.name]): s for s in todo}
                 for fut in as_completed(futures):
                     s = futures[fut]
