@@ -337,3 +337,32 @@ def test_a_lock_held_by_another_process_is_respected(stand_ins, tmp_path):
         holder.communicate("\n", timeout=60)
     assert holder.returncode == 0
     assert sorted(_build(tmp_path).computed) == sorted(s.name for s in SECTIONS)
+
+
+def test_a_waiting_writer_takes_the_folder_once_the_first_releases_it(tmp_path, monkeypatch):
+    from emva.report import _lock
+
+    first = FolderLock(tmp_path).__enter__()
+    waits = []
+
+    def released_while_waiting(seconds):
+        waits.append(seconds)
+        first.__exit__(None, None, None)
+
+    monkeypatch.setattr(_lock.time, "sleep", released_while_waiting)
+    with FolderLock(tmp_path, wait=60) as second:
+        assert len(waits) == 1
+        assert f"pid {os.getpid()}" in (tmp_path / ".lock").read_text()
+        assert second.stale_owner is None  # released properly, not left behind
+
+
+def test_an_interrupt_while_publishing_is_held_until_the_files_are_in_place():
+    import signal
+
+    done = []
+    with pytest.raises(KeyboardInterrupt):
+        with build._interrupt_deferred():
+            os.kill(os.getpid(), signal.SIGINT)
+            done.append("after the signal")
+    assert done == ["after the signal"]
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler

@@ -58,7 +58,7 @@ class FolderLock:
             if not same:
                 os.close(fd)
                 continue
-            self.stale_owner = _read_owner(fd)
+            self.stale_owner = _read_owner(fd) or None
             os.ftruncate(fd, 0)
             os.write(fd, (f"pid {os.getpid()} on {socket.gethostname()}, started "
                           f"{datetime.now(UTC):%Y-%m-%d %H:%M:%S} UTC\n").encode())
