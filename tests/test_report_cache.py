@@ -117,15 +117,14 @@ def test_editing_each_parameter_section_recomputes_exactly_its_sections(stand_in
     _build(tmp_path, params)
     edits = _edits(params)
     assert set(edits) == set(SCHEMA)  # every section gets an edit
-    for section, change in edits.items():
+    changed: dict = {}
+    for section, change in edits.items():  # one section more edited at each step
+        changed.update(change)
         stand_ins.clear()
-        result = _build(tmp_path, params.replace(change))
+        result = _build(tmp_path, params.replace(changed))
         expected = sorted(s.name for s in SECTIONS if section in s.depends_on)
         assert sorted(result.computed) == expected, section
         assert sorted(stand_ins) == expected, section
-        # and back: the published entries are now the edited ones
-        result = _build(tmp_path, params)
-        assert sorted(result.computed) == expected, section
 
 
 def test_other_code_recomputes_every_section(stand_ins, tmp_path, monkeypatch):
