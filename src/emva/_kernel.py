@@ -40,68 +40,114 @@ import math
 import numba as nb
 import numpy as np
 
+from ._core import (
+    clamp_step,
+    dense_eval,
+    dp_arg,
+    dp_dense_coef,
+    dp_err_norm,
+    dp_err_sq,
+    fill_samples,
+    illinois_guess,
+    illinois_update,
+    impact_bracket,
+    landing_dt,
+    log_event,
+    step_grow,
+    step_shrink,
+    step_underflow,
+    stop_gap,
+    target_level,
+    target_near,
+    turn_value,
+    zeno_time,
+)
 from ._curve import curve_eval
+from ._layout import (
+    C_CATCH,
+    C_CATCH_DIR,
+    C_CORE_SIZE,
+    C_EPS,
+    C_ESTAR,
+    C_K,
+    C_KICK_DIR,
+    C_KICK_F,
+    C_KICK_N,
+    C_KICK_T,
+    C_LAW,
+    EV_DZ_IN,
+    EV_DZ_OUT,
+    EV_ENERGY,
+    EV_IMPACT,
+    EV_KICK_END,
+    EV_LEAVE_STOP,
+    EV_REST_ON_STOP,
+    EV_SAT_OFF,
+    EV_SAT_ON,
+    EV_SLIDE_END,
+    EV_SLIP,
+    EV_START,
+    EV_STICK,
+    EV_TARGET,
+    EV_TURN,
+    I_CORE_SIZE,
+    I_NEVENTS,
+    I_NOUT,
+    I_NREJECT,
+    I_NRHS,
+    I_NSTEPS,
+    I_T,
+    I_TK,
+    I_V,
+    I_VK,
+    I_X,
+    I_XK,
+    LAW_ENERGY,
+    LAW_NONE,
+    O_ATOL_V,
+    O_ATOL_X,
+    O_EVENT_TOL,
+    O_H0,
+    O_HMAX,
+    O_MAX_STEPS,
+    O_RTOL,
+    O_STOP_WHEN_HELD,
+    O_ZENO_V,
+    OUT_V,
+    OUT_X,
+    P_B,
+    P_DELTA,
+    P_FC,
+    P_FS,
+    P_K,
+    P_M,
+    P_R,
+    P_VS,
+    P_X0,
+    P_XM,
+    P_XMAX,
+    P_XMIN,
+    PH_CATCH,
+    PH_KEYON,
+    PH_KICK,
+    ST_COMPLETED,
+    ST_HELD,
+    ST_MAX_EVENTS,
+    ST_MAX_STEPS,
+    ST_REST,
+    ST_RUNNING,
+    ST_TARGET,
+    ST_UNDERFLOW,
+    T_ON,
+    T_TERMINAL,
+)
 
-# -- array layouts shared with emva.simulate ---------------------------------
-P_M, P_K, P_X0, P_XMIN, P_XMAX, P_FC, P_FS, P_VS, P_DELTA, P_B, P_R, P_XM = range(12)
-P_SIZE = 12
-
-(C_LAW, C_K, C_EPS, C_ESTAR, C_KICK_T, C_KICK_F, C_KICK_DIR, C_KICK_N, C_SATURATE,
- C_CATCH, C_CATCH_DIR) = range(11)
-C_SIZE = 11
-LAW_NONE, LAW_PAPER, LAW_ENERGY = 0, 1, 2
-
-T_ON, T_XC, T_RX, T_RV, T_TERMINAL = range(5)
-T_SIZE = 5
-
-(O_RTOL, O_ATOL_X, O_ATOL_V, O_HMAX, O_H0, O_MAX_STEPS, O_MAX_EVENTS, O_EVENT_TOL,
- O_ZENO_V, O_STOP_WHEN_HELD) = range(10)
-O_SIZE = 10
-# the SimulationOptions field behind each slot, in order
-OPTION_FIELDS = ("rtol", "atol_x", "atol_v", "h_max", "h0", "max_steps", "max_events",
-                 "event_tol", "zeno_v", "stop_when_held")
-assert len(OPTION_FIELDS) == O_SIZE
-
-# info array written by the kernel
-(I_NEVENTS, I_NSTEPS, I_NREJECT, I_NRHS, I_T, I_X, I_V, I_TK, I_XK, I_VK,
- I_NOUT) = range(11)
-I_SIZE = 11
-
-# statuses
-ST_RUNNING, ST_COMPLETED, ST_REST, ST_HELD, ST_TARGET, ST_MAX_STEPS, ST_MAX_EVENTS, \
-    ST_UNDERFLOW = range(8)
-STATUS_NAMES = ("running", "completed", "rest", "held", "target", "max_steps",
-                "max_events", "step_size_underflow")
-
-# event kinds
-(EV_TURN, EV_STICK, EV_SLIP, EV_IMPACT, EV_REST_ON_STOP, EV_LEAVE_STOP, EV_SAT_ON,
- EV_SAT_OFF, EV_DZ_IN, EV_DZ_OUT, EV_ENERGY, EV_TARGET, EV_KICK_END, EV_START,
- EV_SLIDE_END) = range(15)
-EVENT_NAMES = ("turn", "stick", "slip", "impact", "rest_on_stop", "leave_stop",
-               "saturate", "unsaturate", "deadzone_in", "deadzone_out", "energy_switch",
-               "target_entry", "kickoff_end", "start", "energy_slide_end")
-
-PH_KICK, PH_KEYON, PH_CATCH = 0, 1, 2
-
-# Dormand-Prince 5(4) tableau and dense output (Hairer; as in scipy RK45)
-A21 = 1 / 5
-A31, A32 = 3 / 40, 9 / 40
-A41, A42, A43 = 44 / 45, -56 / 15, 32 / 9
-A51, A52, A53, A54 = 19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729
-A61, A62, A63, A64, A65 = 9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656
-B1, B3, B4, B5, B6 = 35 / 384, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84
-E1, E3, E4, E5, E6, E7 = (-71 / 57600, 71 / 16695, -71 / 1920, 17253 / 339200, -22 / 525,
-                          1 / 40)
-DP = np.array([
-    [1, -8048581381 / 2820520608, 8663915743 / 2820520608, -12715105075 / 11282082432],
-    [0, 0, 0, 0],
-    [0, 131558114200 / 32700410799, -68118460800 / 10900136933, 87487479700 / 32700410799],
-    [0, -1754552775 / 470086768, 14199869525 / 1410260304, -10690763975 / 1880347072],
-    [0, 127303824393 / 49829197408, -318862633887 / 49829197408,
-     701980252875 / 199316789632],
-    [0, -282668133 / 205662961, 2019193451 / 616988883, -1453857185 / 822651844],
-    [0, 40617522 / 29380423, -110615467 / 29380423, 69997945 / 29380423],
-])
+# -- slots of this plant beyond the core's (emva._core, rule 1) ----------------------
+C_SATURATE = C_CORE_SIZE
+C_SIZE = C_CORE_SIZE + 1
+I_SIZE = I_CORE_SIZE
+OUT_U = 2  # sample columns: x, v, then the applied force
+OUT_SIZE = 3
 
 
 # -- model pieces --------------------------------------------------------------
@@ -257,24 +303,19 @@ def decide_at_rest(P, C, bound, catch, phase, t, x, on_stop):
     return 0
 
 
-# -- the integrator ----------------------------------------------------------
-@nb.njit(cache=True)
-def _dense(x0, v0, h, qx, qv, theta):
+# -- the integrator (the core's helpers over this plant's (x, v)) ------------------
+@nb.njit(cache=True, inline="always")
+def _dense(x0, v0, h, q, theta):
     """State at theta in [0, 1] of the last step from its dense coefficients."""
-    t2 = theta * theta
-    t3 = t2 * theta
-    t4 = t3 * theta
-    x = x0 + h * (qx[0] * theta + qx[1] * t2 + qx[2] * t3 + qx[3] * t4)
-    v = v0 + h * (qv[0] * theta + qv[1] * t2 + qv[2] * t3 + qv[3] * t4)
-    return x, v
+    return dense_eval(x0, h, q, 0, theta), dense_eval(v0, h, q, 1, theta)
 
 
 @nb.njit(cache=True)
 def _event_value(kind, P, C, T, bound, x, v, s, ur):
     if kind == EV_TURN:
-        return s * v
+        return turn_value(s, v)
     if kind == EV_IMPACT:
-        return P[P_XMAX] - x if s > 0 else x - P[P_XMIN]
+        return stop_gap(P, s, x)
     if kind == EV_SAT_ON:  # saturation surface |u_req| = bound(x)
         d = 1 if ur > 0.0 else -1
         return abs(ur) - bound_towards(P, bound, x, d)
@@ -283,9 +324,7 @@ def _event_value(kind, P, C, T, bound, x, v, s, ur):
     if kind == EV_ENERGY:
         return energy(P, x, v) - C[C_ESTAR]
     if kind == EV_TARGET:
-        a = (x - T[T_XC]) / T[T_RX]
-        b = v / T[T_RV]
-        return a * a + b * b - 1.0
+        return target_level(T, x, v)
     if kind == EV_SLIDE_END:  # energy sliding: capacity minus friction to cancel
         lim = C[C_K]
         if C[C_SATURATE] != 0.0:
@@ -296,47 +335,48 @@ def _event_value(kind, P, C, T, bound, x, v, s, ur):
     return 1.0
 
 
+@nb.njit(cache=True, inline="always")
+def _rhs_v(P, C, bound, catch, phase, t, x, v, s, dz, eside, sat, ur, generic):
+    """Acceleration on the frozen discrete state (the right-hand side of v)."""
+    u = (u_applied(P, C, bound, catch, phase, t, x, v, s, dz, eside, sat)
+         if generic else segment_u(P, bound, x, ur, sat))
+    return accel(P, x, v, s, u)
+
+
 @nb.njit(cache=True)
 def _stages(P, C, bound, catch, phase, t, x, v, s, dz, eside, sat, ur, generic, kx1, kv1, h):
     """Stages 2-6 of a Dormand-Prince step of size h and its 5th-order result."""
-    xs = x + h * A21 * kx1
-    vs_ = v + h * A21 * kv1
-    u = (u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
-         if generic else segment_u(P, bound, xs, ur, sat))
-    kx2 = vs_
-    kv2 = accel(P, xs, vs_, s, u)
-    xs = x + h * (A31 * kx1 + A32 * kx2)
-    vs_ = v + h * (A31 * kv1 + A32 * kv2)
-    u = (u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
-         if generic else segment_u(P, bound, xs, ur, sat))
-    kx3 = vs_
-    kv3 = accel(P, xs, vs_, s, u)
-    xs = x + h * (A41 * kx1 + A42 * kx2 + A43 * kx3)
-    vs_ = v + h * (A41 * kv1 + A42 * kv2 + A43 * kv3)
-    u = (u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
-         if generic else segment_u(P, bound, xs, ur, sat))
-    kx4 = vs_
-    kv4 = accel(P, xs, vs_, s, u)
-    xs = x + h * (A51 * kx1 + A52 * kx2 + A53 * kx3 + A54 * kx4)
-    vs_ = v + h * (A51 * kv1 + A52 * kv2 + A53 * kv3 + A54 * kv4)
-    u = (u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
-         if generic else segment_u(P, bound, xs, ur, sat))
-    kx5 = vs_
-    kv5 = accel(P, xs, vs_, s, u)
-    xs = x + h * (A61 * kx1 + A62 * kx2 + A63 * kx3 + A64 * kx4 + A65 * kx5)
-    vs_ = v + h * (A61 * kv1 + A62 * kv2 + A63 * kv3 + A64 * kv4 + A65 * kv5)
-    u = (u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
-         if generic else segment_u(P, bound, xs, ur, sat))
-    kx6 = vs_
-    kv6 = accel(P, xs, vs_, s, u)
-    x_new = x + h * (B1 * kx1 + B3 * kx3 + B4 * kx4 + B5 * kx5 + B6 * kx6)
-    v_new = v + h * (B1 * kv1 + B3 * kv3 + B4 * kv4 + B5 * kv5 + B6 * kv6)
+    xs = dp_arg(1, x, h, kx1, 0.0, 0.0, 0.0, 0.0, 0.0)
+    kx2 = dp_arg(1, v, h, kv1, 0.0, 0.0, 0.0, 0.0, 0.0)
+    kv2 = _rhs_v(P, C, bound, catch, phase, t, xs, kx2, s, dz, eside, sat, ur, generic)
+    xs = dp_arg(2, x, h, kx1, kx2, 0.0, 0.0, 0.0, 0.0)
+    kx3 = dp_arg(2, v, h, kv1, kv2, 0.0, 0.0, 0.0, 0.0)
+    kv3 = _rhs_v(P, C, bound, catch, phase, t, xs, kx3, s, dz, eside, sat, ur, generic)
+    xs = dp_arg(3, x, h, kx1, kx2, kx3, 0.0, 0.0, 0.0)
+    kx4 = dp_arg(3, v, h, kv1, kv2, kv3, 0.0, 0.0, 0.0)
+    kv4 = _rhs_v(P, C, bound, catch, phase, t, xs, kx4, s, dz, eside, sat, ur, generic)
+    xs = dp_arg(4, x, h, kx1, kx2, kx3, kx4, 0.0, 0.0)
+    kx5 = dp_arg(4, v, h, kv1, kv2, kv3, kv4, 0.0, 0.0)
+    kv5 = _rhs_v(P, C, bound, catch, phase, t, xs, kx5, s, dz, eside, sat, ur, generic)
+    xs = dp_arg(5, x, h, kx1, kx2, kx3, kx4, kx5, 0.0)
+    kx6 = dp_arg(5, v, h, kv1, kv2, kv3, kv4, kv5, 0.0)
+    kv6 = _rhs_v(P, C, bound, catch, phase, t, xs, kx6, s, dz, eside, sat, ur, generic)
+    x_new = dp_arg(6, x, h, kx1, kx2, kx3, kx4, kx5, kx6)
+    v_new = dp_arg(6, v, h, kv1, kv2, kv3, kv4, kv5, kv6)
     return kx3, kx4, kx5, kx6, kv3, kv4, kv5, kv6, x_new, v_new
 
 
 @nb.njit(cache=True)
-def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out,
-                    out_x, out_v, out_u, ev_t, ev_kind, ev_x, ev_v, info):
+def _fill_u(P, C, bound, catch, phase, t_out, out, i0, i1, s, dz, eside, sat):
+    """Applied force of the sample rows [i0, i1) written by fill_samples."""
+    for i in range(i0, i1):
+        out[i, OUT_U] = u_applied(P, C, bound, catch, phase, t_out[i], out[i, OUT_X],
+                                  out[i, OUT_V], s, dz, eside, sat)
+
+
+@nb.njit(cache=True)
+def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out, out,
+                    ev_t, ev_kind, ev_x, ev_v, info):
     rtol = O[O_RTOL]
     atol_x = O[O_ATOL_X]
     atol_v = O[O_ATOL_V]
@@ -399,23 +439,13 @@ def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out,
     sat = saturated(P, C, bound, ur, x) if phase != PH_CATCH else 0
 
     # log the start
-    ev_t[0] = t
-    ev_kind[0] = EV_START
-    ev_x[0] = x
-    ev_v[0] = v
-    n_ev = 1
+    n_ev = log_event(ev_t, ev_kind, ev_x, ev_v, 0, t, EV_START, x, v)
     if s == 0:
-        if n_ev < max_events:
-            ev_t[n_ev] = t
-            ev_kind[n_ev] = EV_REST_ON_STOP if on_stop != 0 else EV_STICK
-            ev_x[n_ev] = x
-            ev_v[n_ev] = 0.0
-            n_ev += 1
+        n_ev = log_event(ev_t, ev_kind, ev_x, ev_v, n_ev, t,
+                         EV_REST_ON_STOP if on_stop != 0 else EV_STICK, x, 0.0)
 
     if target_on:
-        a0 = (x - T[T_XC]) / T[T_RX]
-        b0 = v / T[T_RV]
-        if a0 * a0 + b0 * b0 <= 1.0:
+        if target_level(T, x, v) <= 0.0:
             entered = True
             info[I_TK] = t
             info[I_XK] = x
@@ -425,8 +455,8 @@ def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out,
     have_k1 = False
     kx1 = 0.0
     kv1 = 0.0
-    qx = np.zeros(4)
-    qv = np.zeros(4)
+    q = np.zeros((2, 4))  # dense-output coefficients of x and v
+    ybuf = np.zeros(2)
     kinds = np.array([EV_TURN, EV_IMPACT, EV_SAT_ON, EV_DZ_IN, EV_ENERGY, EV_TARGET,
                       EV_SLIDE_END])
     active = np.zeros(kinds.size, dtype=np.bool_)
@@ -443,39 +473,31 @@ def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out,
         if s == 0:
             # at rest: nothing changes before the next time event
             have_k1 = False
-            while i_out < n_out and t_out[i_out] <= t_next:
-                out_x[i_out] = x
-                out_v[i_out] = 0.0
+            ybuf[0] = x
+            ybuf[1] = 0.0
+            i0 = i_out
+            i_out = fill_samples(t_out, out, i_out, t, t_next, 0.0, ybuf, q, 2)
+            for i in range(i0, i_out):
                 if phase == PH_CATCH:
-                    out_u[i_out] = u_applied(P, C, bound, catch, phase, t_out[i_out], x, 0.0,
-                                             1, 0, -1, 0)
+                    out[i, OUT_U] = u_applied(P, C, bound, catch, phase, t_out[i], x, 0.0,
+                                              1, 0, -1, 0)
                 elif phase == PH_KICK:
-                    ur0 = u_request(C, phase, t_out[i_out], 0, 0, -1)
-                    out_u[i_out] = u_applied(P, C, bound, catch, phase, t_out[i_out], x, 0.0,
-                                             0, 0, -1, saturated(P, C, bound, ur0, x))
+                    ur0 = u_request(C, phase, t_out[i], 0, 0, -1)
+                    out[i, OUT_U] = u_applied(P, C, bound, catch, phase, t_out[i], x, 0.0,
+                                              0, 0, -1, saturated(P, C, bound, ur0, x))
                 else:
-                    out_u[i_out] = 0.0
-                i_out += 1
+                    out[i, OUT_U] = 0.0
             t = t_next
             if t >= t_end:
                 status = ST_HELD if on_stop != 0 else ST_REST
                 break
             if phase == PH_KICK and t >= kick_end:
                 phase = PH_KEYON
-                if n_ev < max_events:
-                    ev_t[n_ev] = t
-                    ev_kind[n_ev] = EV_KICK_END
-                    ev_x[n_ev] = x
-                    ev_v[n_ev] = 0.0
-                    n_ev += 1
+                n_ev = log_event(ev_t, ev_kind, ev_x, ev_v, n_ev, t, EV_KICK_END, x, 0.0)
             s_new = decide_at_rest(P, C, bound, catch, phase, t, x, on_stop)
             if s_new != 0:
-                if n_ev < max_events:
-                    ev_t[n_ev] = t
-                    ev_kind[n_ev] = EV_LEAVE_STOP if on_stop != 0 else EV_SLIP
-                    ev_x[n_ev] = x
-                    ev_v[n_ev] = 0.0
-                    n_ev += 1
+                n_ev = log_event(ev_t, ev_kind, ev_x, ev_v, n_ev, t,
+                                 EV_LEAVE_STOP if on_stop != 0 else EV_SLIP, x, 0.0)
                 s = s_new
                 on_stop = 0
                 dz = 1 if C[C_EPS] > 0.0 else 0
@@ -485,13 +507,8 @@ def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out,
             continue
 
         # ---- one Dormand-Prince step on the frozen discrete state ----------
-        if h > h_max:
-            h = h_max
-        last = False
-        if t + h >= t_next:
-            h = t_next - t
-            last = True
-        if h < 1e-15 * max(1.0, abs(t)) and not last:
+        h, last = clamp_step(t, h, h_max, t_next)
+        if step_underflow(t, h, last):
             status = ST_UNDERFLOW
             break
         if n_steps + n_rej >= max_steps:
@@ -500,34 +517,24 @@ def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out,
 
         generic = phase == PH_CATCH or (law == LAW_ENERGY and eside == 0)
         if not have_k1:  # first stage, unless reused (FSAL, or after a rejection)
-            u1 = (u_applied(P, C, bound, catch, phase, t, x, v, s, dz, eside, sat)
-                  if generic else segment_u(P, bound, x, ur, sat))
             kx1 = v
-            kv1 = accel(P, x, v, s, u1)
+            kv1 = _rhs_v(P, C, bound, catch, phase, t, x, v, s, dz, eside, sat, ur, generic)
             n_rhs += 1
             have_k1 = True
         kx3, kx4, kx5, kx6, kv3, kv4, kv5, kv6, x_new, v_new = _stages(
             P, C, bound, catch, phase, t, x, v, s, dz, eside, sat, ur, generic, kx1, kv1, h)
-        u7 = (u_applied(P, C, bound, catch, phase, t, x_new, v_new, s, dz, eside, sat)
-              if generic else segment_u(P, bound, x_new, ur, sat))
         kx7 = v_new
-        kv7 = accel(P, x_new, v_new, s, u7)
+        kv7 = _rhs_v(P, C, bound, catch, phase, t, x_new, v_new, s, dz, eside, sat, ur, generic)
         n_rhs += 6
-        ex = h * (E1 * kx1 + E3 * kx3 + E4 * kx4 + E5 * kx5 + E6 * kx6 + E7 * kx7)
-        evv = h * (E1 * kv1 + E3 * kv3 + E4 * kv4 + E5 * kv5 + E6 * kv6 + E7 * kv7)
-        scx = atol_x + rtol * max(abs(x), abs(x_new))
-        scv = atol_v + rtol * max(abs(v), abs(v_new))
-        err = math.sqrt(0.5 * ((ex / scx) ** 2 + (evv / scv) ** 2))
+        err = dp_err_norm(dp_err_sq(h, x, x_new, kx1, kx3, kx4, kx5, kx6, kx7, atol_x, rtol)
+                          + dp_err_sq(h, v, v_new, kv1, kv3, kv4, kv5, kv6, kv7, atol_v, rtol),
+                          2)
         if not (err <= 1.0):
             n_rej += 1
-            if err != err:
-                h *= 0.1
-            else:
-                h *= max(0.2, 0.9 * err ** -0.2)
+            h = step_shrink(h, err)
             continue
         n_steps += 1
-        fac = 10.0 if err == 0.0 else min(10.0, 0.9 * err ** -0.2)
-        h_next = h * fac
+        h_next = step_grow(h, err)
 
         # ---- events on [t, t + h] ----------------------------------------------
         active[:] = False
@@ -549,25 +556,21 @@ def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out,
         theta_turn = -1.0  # a turning point inside the step, if any
         # cheap screen of the common events at the step end: most steps have
         # none, and then the general loop below is skipped
-        maybe = s * v_new <= 0.0 or (x_max - x_new <= 0.0 if s > 0 else x_new - x_min <= 0.0)
+        maybe = turn_value(s, v_new) <= 0.0 or stop_gap(P, s, x_new) <= 0.0
         if not maybe and active[2]:
             d = 1 if ur > 0.0 else -1
             gsat = abs(ur) - bound_towards(P, bound, x_new, d)
             maybe = (gsat <= 0.0) if sat == 1 else (gsat >= 0.0)
         if not maybe and active[5]:
-            ax_ = (x_new - T[T_XC]) / T[T_RX]
-            av_ = v_new / T[T_RV]
-            maybe = ax_ * ax_ + av_ * av_ <= 1.0 or abs(0.5 * (x + x_new) - T[T_XC]) < (
-                T[T_RX] + 0.5 * h * (abs(v) + abs(v_new)))
+            maybe = (target_level(T, x_new, v_new) <= 0.0
+                     or target_near(T, x, x_new, v, v_new, h))
         if not maybe:
             maybe = active[3] or active[4] or active[6]
         if maybe or (i_out < n_out and t_out[i_out] <= t + h):
             # dense output coefficients, only when an event or a sample needs them
             for j in range(4):
-                qx[j] = (kx1 * DP[0, j] + kx3 * DP[2, j] + kx4 * DP[3, j]
-                         + kx5 * DP[4, j] + kx6 * DP[5, j] + kx7 * DP[6, j])
-                qv[j] = (kv1 * DP[0, j] + kv3 * DP[2, j] + kv4 * DP[3, j]
-                         + kv5 * DP[4, j] + kv6 * DP[5, j] + kv7 * DP[6, j])
+                q[0, j] = dp_dense_coef(j, kx1, kx3, kx4, kx5, kx6, kx7)
+                q[1, j] = dp_dense_coef(j, kv1, kv3, kv4, kv5, kv6, kv7)
         for e in range(kinds.size if maybe else 0):
             if not active[e]:
                 continue
@@ -587,18 +590,14 @@ def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out,
             if side * gb <= 0.0 and not (kind == EV_TARGET and gb == 0.0):
                 hi = 1.0
             elif kind == EV_IMPACT and theta_turn > 0.0:
-                # past the stop and back within the step: the turning point
-                # beyond the stop brackets the impact
-                xq, vq = _dense(x, v, h, qx, qv, theta_turn)
-                if _event_value(kind, P, C, T, bound, xq, vq, s, ur) <= 0.0:
-                    hi = theta_turn
-            elif kind == EV_TARGET and abs(0.5 * (x + x_new) - T[T_XC]) < (
-                    T[T_RX] + 0.5 * h * (abs(v) + abs(v_new))):
+                # past the stop and back within the step (core rule 4)
+                hi = impact_bracket(P, s, dense_eval(x, h, q, 0, theta_turn), theta_turn)
+            elif kind == EV_TARGET and target_near(T, x, x_new, v, v_new, h):
                 # grazing entries inside one step
-                for q in range(1, 4):
-                    xq, vq = _dense(x, v, h, qx, qv, 0.25 * q)
+                for qq in range(1, 4):
+                    xq, vq = _dense(x, v, h, q, 0.25 * qq)
                     if _event_value(kind, P, C, T, bound, xq, vq, s, ur) <= 0.0:
-                        hi = 0.25 * q
+                        hi = 0.25 * qq
                         break
             if hi < 0.0:
                 continue
@@ -606,7 +605,7 @@ def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out,
             if glo <= 0.0:
                 # already on the surface at the step start (numerical residue)
                 if kind == EV_TURN or kind == EV_IMPACT:
-                    xq, vq = _dense(x, v, h, qx, qv, 1e-3)
+                    xq, vq = _dense(x, v, h, q, 1e-3)
                     if side * _event_value(kind, P, C, T, bound, xq, vq, s, ur) <= 0.0:
                         theta = 0.0
                         if theta < best_theta:
@@ -618,33 +617,21 @@ def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out,
                 else:
                     continue
             # Illinois root finding on the dense output
-            xh, vh = _dense(x, v, h, qx, qv, hi)
+            xh, vh = _dense(x, v, h, q, hi)
             ghi = side * _event_value(kind, P, C, T, bound, xh, vh, s, ur)
             a_th = lo
             b_th = hi
             fa = glo
             fb = ghi
             keep = 0
-            for _it in range(200):
-                if (b_th - a_th) * h <= etol:
-                    break
-                c_th = b_th - fb * (b_th - a_th) / (fb - fa) if fb != fa else 0.5 * (a_th + b_th)
-                if not (a_th < c_th < b_th):
-                    c_th = 0.5 * (a_th + b_th)
-                xc_, vc_ = _dense(x, v, h, qx, qv, c_th)
-                fc = side * _event_value(kind, P, C, T, bound, xc_, vc_, s, ur)
-                if fc > 0.0:
-                    a_th = c_th
-                    fa = fc
-                    if keep == -1:
-                        fb *= 0.5
-                    keep = -1
-                else:
-                    b_th = c_th
-                    fb = fc
-                    if keep == 1:
-                        fa *= 0.5
-                    keep = 1
+            it = 0
+            while (b_th - a_th) * h > etol and it < 200:
+                c_th = illinois_guess(a_th, b_th, fa, fb)
+                xc_, vc_ = _dense(x, v, h, q, c_th)
+                a_th, b_th, fa, fb, keep = illinois_update(
+                    a_th, b_th, fa, fb, keep, c_th,
+                    side * _event_value(kind, P, C, T, bound, xc_, vc_, s, ur))
+                it += 1
             if kind == EV_TURN:
                 theta_turn = b_th
             if b_th < best_theta:
@@ -654,14 +641,12 @@ def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out,
         if best < 0:
             # no event: fill outputs, accept the step
             t_new = t_next if last else t + h
-            while i_out < n_out and t_out[i_out] <= t_new:
-                th = (t_out[i_out] - t) / h
-                xo, vo = _dense(x, v, h, qx, qv, th)
-                out_x[i_out] = xo
-                out_v[i_out] = vo
-                out_u[i_out] = u_applied(P, C, bound, catch, phase, t_out[i_out], xo, vo, s,
-                                         dz, eside, sat)
-                i_out += 1
+            if i_out < n_out and t_out[i_out] <= t_new:
+                ybuf[0] = x
+                ybuf[1] = v
+                i0 = i_out
+                i_out = fill_samples(t_out, out, i_out, t, t_new, h, ybuf, q, 2)
+                _fill_u(P, C, bound, catch, phase, t_out, out, i0, i_out, s, dz, eside, sat)
             t = t_new
             x = x_new
             v = v_new
@@ -675,12 +660,7 @@ def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out,
                     break
                 if phase == PH_KICK and t >= kick_end:
                     phase = PH_KEYON
-                    if n_ev < max_events:
-                        ev_t[n_ev] = t
-                        ev_kind[n_ev] = EV_KICK_END
-                        ev_x[n_ev] = x
-                        ev_v[n_ev] = v
-                        n_ev += 1
+                    n_ev = log_event(ev_t, ev_kind, ev_x, ev_v, n_ev, t, EV_KICK_END, x, v)
                 dz = 1 if (C[C_EPS] > 0.0 and abs(v) <= C[C_EPS]) else 0
                 eside = energy_side(C, P, x, v)
                 ur = u_request(C, phase, t, s, dz, eside)
@@ -698,24 +678,20 @@ def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out,
                     P, C, bound, catch, phase, t, x, v, s, dz, eside, sat, ur, generic,
                     kx1, kv1, h_ev)
                 n_rhs += 5
-                if kinds[best] != EV_IMPACT or v_ev == 0.0:
-                    break
-                dt_fix = -((x_ev - x_max) if s > 0 else (x_ev - x_min)) / v_ev
-                if abs(dt_fix) <= 1e-16 or not (0.0 < h_ev + dt_fix < 1.5 * h):
+                dt_fix = landing_dt(P, s, x_ev, v_ev, h_ev, h) if kinds[best] == EV_IMPACT else 0.0
+                if dt_fix == 0.0:
                     break
                 h_ev += dt_fix
         else:
             x_ev = x
             v_ev = v
         t_ev = t + h_ev
-        while i_out < n_out and t_out[i_out] <= t_ev:
-            th = (t_out[i_out] - t) / h
-            xo, vo = _dense(x, v, h, qx, qv, th)
-            out_x[i_out] = xo
-            out_v[i_out] = vo
-            out_u[i_out] = u_applied(P, C, bound, catch, phase, t_out[i_out], xo, vo, s, dz,
-                                     eside, sat)
-            i_out += 1
+        if i_out < n_out and t_out[i_out] <= t_ev:
+            ybuf[0] = x
+            ybuf[1] = v
+            i0 = i_out
+            i_out = fill_samples(t_out, out, i_out, t, t_ev, h, ybuf, q, 2)
+            _fill_u(P, C, bound, catch, phase, t_out, out, i0, i_out, s, dz, eside, sat)
         t = t_ev
         x = x_ev
         v = v_ev
@@ -737,12 +713,7 @@ def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out,
             stop = s
             v_in = v
             v = -P[P_R] * v
-            if n_ev < max_events:
-                ev_t[n_ev] = t
-                ev_kind[n_ev] = EV_IMPACT
-                ev_x[n_ev] = x
-                ev_v[n_ev] = v_in
-                n_ev += 1
+            n_ev = log_event(ev_t, ev_kind, ev_x, ev_v, n_ev, t, EV_IMPACT, x, v_in)
             log_kind = -1
             away = decide_at_rest(P, C, bound, catch, phase, t, x, stop)
             if abs(v) < zeno_v and away == 0:
@@ -754,9 +725,7 @@ def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out,
                         f = -P[P_K] * (x - P[P_X0]) + d * curve_eval(catch, g)
                     else:
                         f = rest_force(P, C, bound, phase, t, x, stop)
-                    a_in = abs(f) / P[P_M]
-                    if a_in > 0.0:
-                        t += 2.0 * abs(v) / (a_in * (1.0 - P[P_R]))
+                    t += zeno_time(v, abs(f) / P[P_M], P[P_R])
                 v = 0.0
                 s = 0
                 on_stop = stop
@@ -806,12 +775,8 @@ def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out,
                 phase = PH_CATCH
                 refresh = True
 
-        if log_kind >= 0 and n_ev < max_events:
-            ev_t[n_ev] = t
-            ev_kind[n_ev] = log_kind
-            ev_x[n_ev] = x
-            ev_v[n_ev] = v
-            n_ev += 1
+        if log_kind >= 0:
+            n_ev = log_event(ev_t, ev_kind, ev_x, ev_v, n_ev, t, log_kind, x, v)
         if n_ev >= max_events:
             status = ST_MAX_EVENTS
             break
@@ -829,11 +794,12 @@ def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out,
             status = ST_COMPLETED if s != 0 else (ST_HELD if on_stop != 0 else ST_REST)
 
     # fill the remaining samples (a terminal event ended the run early)
-    while i_out < n_out and t_out[i_out] <= t + 1e-15:
-        out_x[i_out] = x
-        out_v[i_out] = v
-        out_u[i_out] = 0.0
-        i_out += 1
+    ybuf[0] = x
+    ybuf[1] = v
+    i0 = i_out
+    i_out = fill_samples(t_out, out, i_out, t, t + 1e-15, 0.0, ybuf, q, 2)
+    for i in range(i0, i_out):
+        out[i, OUT_U] = 0.0
     info[I_NEVENTS] = n_ev
     info[I_NSTEPS] = n_steps
     info[I_NREJECT] = n_rej

@@ -1,27 +1,35 @@
 """Exact event-driven simulation of the EMVA: the public entry point.
 
 :func:`simulate` packs a parameter set, a control law, an optional target
-region and catch into arrays, runs the compiled kernel (:mod:`emva._kernel`,
-whose docstring is the contract) and returns a :class:`Trajectory`.
+region and catch into arrays (the checks and packing every simulator shares
+are in :mod:`emva._setup`), runs the compiled kernel (:mod:`emva._kernel`
+over the core :mod:`emva._core`, whose docstrings are the contract) and
+returns a :class:`Trajectory`. The kernel is imported, and so compiled or
+loaded from Numba's cache, on the first run, not on import.
 """
 
 from __future__ import annotations
 
 import csv
-import math
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-from . import _kernel as K
+from . import _layout as L
+from . import _setup
+from ._records import EventLog, StateSample
 from .control import Catch, KeyOnLaw
-from .errors import ParameterError
 from .magnet import ForceLaw, GapCurve, force_law_from_params
 from .params import Params
 from .target import TargetRegion
 
-__all__ = ["EventLog", "SimulationOptions", "Trajectory", "simulate", "Plant"]
+__all__ = ["EventLog", "SimulationOptions", "StateSample", "Trajectory", "simulate", "Plant"]
+
+#: the first entry into the target region (a state sample)
+TargetEntry = StateSample
 
 
 @dataclass(frozen=True)
@@ -46,9 +54,10 @@ class SimulationOptions:
     zeno_v: float = 1e-6
     stop_when_held: bool = True
 
-    def pack(self, fields: tuple[str, ...] = K.OPTION_FIELDS) -> np.ndarray:
-        """The options as the kernel's array, one slot per field name."""
-        return np.array([float(getattr(self, name)) for name in fields])
+    def pack(self) -> np.ndarray:
+        """The options as the kernels' array, one slot per field of ``OPTION_FIELDS``
+        (a field this class lacks, such as ``atol_i`` here, packs as 0)."""
+        return np.array([float(getattr(self, name, 0.0)) for name in L.OPTION_FIELDS])
 
 
 @dataclass(frozen=True)
@@ -59,25 +68,32 @@ class Plant:
     P: np.ndarray
     bound: np.ndarray  # F(Imax, g)
     law: ForceLaw  # built once: a tabulated map is read and fitted here only
+    _derived: dict = field(default_factory=dict, repr=False, compare=False)
 
     @classmethod
     def from_params(cls, params: Params) -> Plant:
-        p = np.zeros(K.P_SIZE)
-        p[K.P_M] = params["plant.m"]
-        p[K.P_K] = params["plant.k"]
-        p[K.P_X0] = params.x0
-        p[K.P_XMIN] = params["plant.x_min"]
-        p[K.P_XMAX] = params["plant.x_max"]
-        p[K.P_FC] = params["friction.Fc"]
-        p[K.P_FS] = params["friction.Fs"]
-        p[K.P_VS] = params["friction.vs"]
-        p[K.P_DELTA] = params["friction.delta"]
-        p[K.P_B] = params["friction.b"]
-        p[K.P_R] = params["impact.r"]
-        p[K.P_XM] = params["plant.xM"]
+        p = np.zeros(L.P_SIZE)
+        p[L.P_M] = params["plant.m"]
+        p[L.P_K] = params["plant.k"]
+        p[L.P_X0] = params.x0
+        p[L.P_XMIN] = params["plant.x_min"]
+        p[L.P_XMAX] = params["plant.x_max"]
+        p[L.P_FC] = params["friction.Fc"]
+        p[L.P_FS] = params["friction.Fs"]
+        p[L.P_VS] = params["friction.vs"]
+        p[L.P_DELTA] = params["friction.delta"]
+        p[L.P_B] = params["friction.b"]
+        p[L.P_R] = params["impact.r"]
+        p[L.P_XM] = params["plant.xM"]
         law = force_law_from_params(params)
         plant = cls(params, p, np.zeros(0), law)
         return replace(plant, bound=plant.gap_curve(params["magnet.Imax"]).data)
+
+    def derived(self, name: str, build: Callable[[], Any]) -> Any:
+        """What a simulator builds from this plant once (a force table, say), kept here."""
+        if name not in self._derived:
+            self._derived[name] = build()
+        return self._derived[name]
 
     def gap_curve(self, current: float) -> GapCurve:
         """Force of one magnet at ``current`` against its gap, over the stroke."""
@@ -90,43 +106,6 @@ class Plant:
         x = np.asarray(x, dtype=float)
         curve = GapCurve(self.bound)
         return -curve(x).reshape(x.shape), curve(self.params["plant.xM"] - x).reshape(x.shape)
-
-
-@dataclass(frozen=True)
-class EventLog:
-    """Every event of a run, in time order: ``t``, ``kind``, ``x``, ``v``.
-
-    For impacts ``v`` is the incoming velocity; for the other kinds the
-    state just after the event.
-    """
-
-    t: np.ndarray
-    code: np.ndarray
-    x: np.ndarray
-    v: np.ndarray
-
-    @property
-    def kind(self) -> list[str]:
-        return [K.EVENT_NAMES[c] for c in self.code]
-
-    def __len__(self) -> int:
-        return int(self.t.size)
-
-    def of_kind(self, *kinds: str) -> EventLog:
-        codes = [K.EVENT_NAMES.index(k) for k in kinds]
-        m = np.isin(self.code, codes)
-        return EventLog(self.t[m], self.code[m], self.x[m], self.v[m])
-
-    def records(self) -> list[dict]:
-        return [{"t": float(t), "kind": K.EVENT_NAMES[c], "x": float(x), "v": float(v)}
-                for t, c, x, v in zip(self.t, self.code, self.x, self.v, strict=True)]
-
-
-@dataclass(frozen=True)
-class TargetEntry:
-    t: float
-    x: float
-    v: float
 
 
 @dataclass(frozen=True)
@@ -150,7 +129,7 @@ class Trajectory:
     status: str
     final: dict
     stats: dict
-    entry: TargetEntry | None = None
+    entry: StateSample | None = None
     target: TargetRegion | None = None
     catch: Catch | None = None
     _plant: Plant | None = field(default=None, repr=False, compare=False)
@@ -166,7 +145,7 @@ class Trajectory:
     def to_dict(self, events: bool = True) -> dict:
         out = {"status": self.status, "final": self.final, "stats": self.stats}
         if self.entry is not None:
-            out["entry"] = {"t": self.entry.t, "x": self.entry.x, "v": self.entry.v}
+            out["entry"] = self.entry.to_dict()
         if events:
             out["events"] = self.events.records()
         return out
@@ -183,36 +162,6 @@ class Trajectory:
         from .plotting import plot_trajectory
 
         return plot_trajectory(self, path)
-
-
-def _pack_control(params: Params, control: KeyOnLaw, catch: Catch | None,
-                  target_stop: str) -> np.ndarray:
-    c = np.zeros(K.C_SIZE)
-    c[K.C_LAW] = {"none": K.LAW_NONE, "paper": K.LAW_PAPER, "energy": K.LAW_ENERGY}[control.law]
-    c[K.C_K] = control.K
-    c[K.C_EPS] = control.eps
-    x_stop = params["plant.x_max"] if target_stop == "open" else params["plant.x_min"]
-    c[K.C_ESTAR] = 0.5 * params["plant.k"] * (x_stop - params.x0) ** 2
-    if control.kickoff is not None and control.kickoff.duration > 0:
-        c[K.C_KICK_T] = control.kickoff.duration
-        c[K.C_KICK_F] = control.kickoff.force
-        c[K.C_KICK_DIR] = 1.0 if control.kickoff.direction == "open" else -1.0
-        c[K.C_KICK_N] = control.kickoff.pulses
-    c[K.C_SATURATE] = 1.0 if control.saturate else 0.0
-    if catch is not None:
-        c[K.C_CATCH] = 1.0
-        c[K.C_CATCH_DIR] = 1.0 if catch.stop == "open" else -1.0
-    return c
-
-
-def _check_initial(params: Params, x_init: float, v_init: float) -> None:
-    lo, hi = params["plant.x_min"], params["plant.x_max"]
-    if not math.isfinite(x_init) or not lo <= x_init <= hi:
-        raise ParameterError(
-            f"x_init = {x_init:g} m lies outside the stroke [{lo:g}, {hi:g}] m "
-            f"(positions are in metres, measured from the upper core)")
-    if not math.isfinite(v_init) or abs(v_init) > 100:
-        raise ParameterError(f"v_init = {v_init:g} m/s: expected a finite speed below 100 m/s")
 
 
 def simulate(
@@ -238,63 +187,43 @@ def simulate(
     logged. With ``target`` the first entry is located as an event; with
     ``catch`` the catch starts there (see :class:`~emva.control.Catch`).
     """
+    from . import _kernel as K  # compiled or loaded from the cache on the first run
+
     options = options or SimulationOptions()
     control = control if control is not None else KeyOnLaw.from_params(params)
     plant = plant or Plant.from_params(params)
-    x_init = params.x0 if x_init is None else float(x_init)
-    _check_initial(params, x_init, float(v_init))
-    if not (math.isfinite(t_end) and t_end >= t_start):
-        raise ParameterError(f"t_end = {t_end:g} s: expected a finite time >= {t_start:g} s")
-    if catch is not None and target is None:
-        target = TargetRegion.from_params(params, catch.stop)
-    if t_eval is None:
-        t_out = np.zeros(0)
-    elif isinstance(t_eval, int | np.integer):
-        t_out = np.linspace(t_start, t_end, int(t_eval))
-    else:
-        t_out = np.atleast_1d(np.asarray(t_eval, dtype=float))
-        if not np.all(np.isfinite(t_out)):
-            raise ParameterError("t_eval: sample times must be finite numbers")
-        if t_out.size and np.any(np.diff(t_out) < 0):
-            raise ParameterError("t_eval: sample times must be sorted")
-        if t_out.size and (t_out[0] < t_start or t_out[-1] > t_end):
-            raise ParameterError(
-                f"t_eval: sample times must lie in [t_start, t_end] = [{t_start:g}, {t_end:g}] s")
+    x_init, v_init = _setup.check_initial(params, x_init, v_init)
+    t_start = float(t_start)
+    t_end = _setup.check_t_end(t_end, t_start)
+    t_out = _setup.sample_times(t_eval, t_start, t_end)
+    target = _setup.resolve_target(params, target, catch)
     target_stop = (target.stop if target is not None
                    else (catch.stop if catch is not None else params["target.stop"]))
-    C = _pack_control(params, control, catch, target_stop)
-    T = np.zeros(K.T_SIZE)
-    if target is not None:
-        T[K.T_ON] = 1.0
-        T[K.T_XC], T[K.T_RX], T[K.T_RV] = target.xc, target.rx, target.rv
-        T[K.T_TERMINAL] = 1.0 if stop_at_target else 0.0
+    C = _setup.pack_control(params, control, eps=control.eps, stop=target_stop, catch=catch,
+                            size=K.C_SIZE)
+    C[K.C_SATURATE] = 1.0 if control.saturate else 0.0
+    T = _setup.pack_target(target, stop_at_target)
     catch_curve = (plant.gap_curve(catch.current).data if catch is not None else plant.bound)
-    n = t_out.size
-    out_x, out_v, out_u = np.zeros(n), np.zeros(n), np.zeros(n)
+    out = np.zeros((t_out.size, K.OUT_SIZE))
     # The event buffer is sized for the expected count (a few per half
     # period); a run that fills it is redone once with the full allowance.
     guess = 512 + int(4000.0 * (t_end - t_start))
     for m in (min(guess, options.max_events), options.max_events):
-        ev_t, ev_kind = np.zeros(m), np.zeros(m, dtype=np.int64)
-        ev_x, ev_v = np.zeros(m), np.zeros(m)
-        info = np.zeros(K.I_SIZE)
+        ev = _setup.event_buffers(m)
+        info = _setup.info_array(K.I_SIZE)
         status = K.simulate_kernel(plant.P, C, T, options.pack(), plant.bound, catch_curve,
-                                   x_init, float(v_init), float(t_start), float(t_end), t_out,
-                                   out_x, out_v, out_u, ev_t, ev_kind, ev_x, ev_v, info)
-        if status != K.ST_MAX_EVENTS:
+                                   x_init, v_init, t_start, t_end, t_out, out, *ev, info)
+        if status != L.ST_MAX_EVENTS:
             break
-    ne = int(info[K.I_NEVENTS])
-    n_out = int(info[K.I_NOUT])
-    events = EventLog(ev_t[:ne].copy(), ev_kind[:ne].copy(), ev_x[:ne].copy(), ev_v[:ne].copy())
-    entry = None
-    if not math.isnan(info[K.I_TK]):
-        entry = TargetEntry(float(info[K.I_TK]), float(info[K.I_XK]), float(info[K.I_VK]))
+    n_out = int(info[L.I_NOUT])
+    events = EventLog.from_buffers(int(info[L.I_NEVENTS]), *ev)
     return Trajectory(
         params=params, control=control,
-        t=t_out[:n_out], x=out_x[:n_out], v=out_v[:n_out], u=out_u[:n_out],
-        events=events, status=K.STATUS_NAMES[status],
-        final={"t": float(info[K.I_T]), "x": float(info[K.I_X]), "v": float(info[K.I_V])},
-        stats={"steps": int(info[K.I_NSTEPS]), "rejected": int(info[K.I_NREJECT]),
-               "rhs_evaluations": int(info[K.I_NRHS]), "events": ne},
-        entry=entry, target=target, catch=catch, _plant=plant,
+        t=t_out[:n_out], x=out[:n_out, L.OUT_X].copy(), v=out[:n_out, L.OUT_V].copy(),
+        u=out[:n_out, K.OUT_U].copy(), events=events, status=L.STATUS_NAMES[status],
+        final={"t": float(info[L.I_T]), "x": float(info[L.I_X]), "v": float(info[L.I_V])},
+        stats={"steps": int(info[L.I_NSTEPS]), "rejected": int(info[L.I_NREJECT]),
+               "rhs_evaluations": int(info[L.I_NRHS]), "events": len(events)},
+        entry=StateSample.or_none(info[L.I_TK], info[L.I_XK], info[L.I_VK]),
+        target=target, catch=catch, _plant=plant,
     )

@@ -1,16 +1,17 @@
 """Compiled event-driven simulator of the sampled (digital) EMVA loop (private).
 
-The contract, in numbered rules (the public wrapper is :mod:`emva.digital.loop`;
-the rules of :mod:`emva._kernel` hold unless changed here):
+This plant runs on the simulator core (:mod:`emva._core`, whose rules hold:
+tableau, step control, event location, the redone step with the landing on
+a stop, the accumulation sum, the buffers); here is only what differs from
+the ideal plant (:mod:`emva._kernel`). The public wrapper is
+:mod:`emva.digital.loop`. In numbered rules:
 
 1. Continuous state ``y = (x, v, i_u, i_l)``: position, velocity and the two
    coil currents. Between events the vector field is smooth: the direction
    of motion ``s``, the stop contact, the hysteresis mode of each coil
    (+1 supply, 0 freewheel, -1 reverse supply) and the held current
    references are frozen discrete states.
-2. Smooth segments are integrated by Dormand-Prince 5(4) with its dense
-   output (tableau of :mod:`emva._kernel`). A step never crosses a sample
-   instant ``t0 + k Ts`` nor ``t_end``: the sample instants are time events.
+2. Time events: the sample instants ``t0 + k Ts`` and ``t_end``.
 3. The position sensor's first-order lag ``z' = wc (x - z)`` is integrated
    exactly along the dense-output polynomial of ``x`` (particular solution
    of a polynomial input plus the decaying homogeneous term), so a 37 kHz
@@ -23,13 +24,14 @@ the rules of :mod:`emva._kernel` hold unless changed here):
    force-to-current inversion at the measured gap, clipped to ``iref_max``;
    the references are then held (zero-order hold). With the coil actuator
    the hysteresis modes are re-evaluated; with the ideal actuator the
-   currents jump to the references.
-5. State events, located by Illinois root finding on the dense output to
-   ``event_tol`` and the step redone to the event: turning point ``v = 0``,
-   impact, slip while at rest (the net force reaches ``Fs``), each coil's
-   hysteresis switch, and the first entry of the *true* state into the
-   target ellipse. The transition at an event is forced (the mode the event
-   stands for), never re-decided from a numerically marginal sign.
+   currents jump to the references. A control law is one function of the
+   measured state here (:func:`law_force`); it reaches the plant through the
+   inversion.
+5. State events beyond the core's turning point, impact and target entry
+   (of the *true* state): slip while at rest (the net force reaches ``Fs``)
+   and each coil's hysteresis switch. The transition at an event is forced
+   (the mode the event stands for), never re-decided from a numerically
+   marginal sign.
 6. At ``v = 0`` the applied force does not depend on the direction of motion
    between samples, so the Filippov decision is: slip towards the net force
    when ``|F| > Fs`` (away from a stop only), otherwise stick. While stuck
@@ -38,14 +40,16 @@ the rules of :mod:`emva._kernel` hold unless changed here):
    is a stick; a stick that starts with ``|F|`` at ``Fs`` slips at once only
    if ``|F|`` is still growing, and not twice at the same instant.
 7. Impacts ``v -> -r v``. A rebound slower than ``zeno_v`` with the net
-   force holding the armature ends in rest on the stop; the remaining
-   accumulation time (below ``2 zeno_v / (a (1 - r))``) is neglected.
+   force holding the armature ends in rest on the stop after the core's
+   accumulation time, cut at the next sample instant (where the controller
+   may change the force); over that time the sensor and, with the coil
+   actuator, the currents relax in closed form at the fixed gap.
 8. Coil ``k``: ``L(g) di/dt = m_k V - R i - i L'(g) dg/dt`` with
    ``L(g) = L_leak + L_c / (g + L_g0)``; the reverse mode ends at
    ``i = iref`` (at ``i = 0`` for a switched-off coil: the bridge diodes
    block a negative current).
-9. The run ends with a status (names of :mod:`emva._kernel`); the whole
-   state is written back to ``X`` and ``W`` so a later call continues it.
+9. The run ends with a status (the core's); the whole state is written back
+   to ``X`` and ``W`` so a later call continues it.
 """
 
 import math
@@ -53,35 +57,43 @@ import math
 import numba as nb
 import numpy as np
 
+from .._core import (
+    clamp_step,
+    dense_eval,
+    dp_arg,
+    dp_dense_coef,
+    dp_err_norm,
+    dp_err_sq,
+    fill_samples,
+    illinois_guess,
+    illinois_update,
+    impact_bracket,
+    landing_dt,
+    log_event,
+    step_grow,
+    step_shrink,
+    step_underflow,
+    stop_gap,
+    target_level,
+    target_near,
+    turn_value,
+    zeno_time,
+)
 from .._curve import curve_eval
-from .._kernel import (
-    A21,
-    A31,
-    A32,
-    A41,
-    A42,
-    A43,
-    A51,
-    A52,
-    A53,
-    A54,
-    A61,
-    A62,
-    A63,
-    A64,
-    A65,
-    B1,
-    B3,
-    B4,
-    B5,
-    B6,
-    DP,
-    E1,
-    E3,
-    E4,
-    E5,
-    E6,
-    E7,
+from .._kernel import friction_moving
+from .._layout import (
+    C_CATCH,
+    C_CATCH_DIR,
+    C_CORE_SIZE,
+    C_EPS,
+    C_ESTAR,
+    C_K,
+    C_KICK_DIR,
+    C_KICK_F,
+    C_KICK_N,
+    C_KICK_T,
+    C_LAW,
+    EV_CATCH_START,
     EV_IMPACT,
     EV_KICK_END,
     EV_LEAVE_STOP,
@@ -91,8 +103,30 @@ from .._kernel import (
     EV_STICK,
     EV_TARGET,
     EV_TURN,
+    I_CORE_SIZE,
+    I_NEVENTS,
+    I_NOUT,
+    I_NREJECT,
+    I_NRHS,
+    I_NSTEPS,
+    I_T,
+    I_TK,
+    I_V,
+    I_VK,
+    I_X,
+    I_XK,
     LAW_ENERGY,
     LAW_NONE,
+    O_ATOL_I,
+    O_ATOL_V,
+    O_ATOL_X,
+    O_EVENT_TOL,
+    O_HMAX,
+    O_MAX_STEPS,
+    O_RTOL,
+    O_STOP_WHEN_HELD,
+    O_ZENO_V,
+    OUT_X,
     P_FS,
     P_K,
     P_M,
@@ -113,14 +147,10 @@ from .._kernel import (
     ST_TARGET,
     ST_UNDERFLOW,
     T_ON,
-    T_RV,
-    T_RX,
     T_TERMINAL,
-    T_XC,
-    friction_moving,
 )
 
-# -- array layouts shared with emva.digital.loop -------------------------------
+# -- slots of this plant (the core's first: emva._core, rule 1) ------------------------
 # coil / actuator
 E_R, E_LS, E_LC, E_LG, E_V, E_H, E_H2, E_IREF_MAX, E_ACT = range(9)
 E_SIZE = 9
@@ -130,60 +160,35 @@ ACT_COIL, ACT_IDEAL = 0, 1
 S_TS, S_WC, S_SIGMA, S_Q, S_RANGE, S_OFFSET = range(6)
 S_SIZE = 6
 
-# controller
-(C_LAW, C_K, C_EPS, C_ESTAR, C_KICK_T, C_KICK_F, C_KICK_DIR, C_KICK_N, C_CATCH, C_CATCH_I,
- C_CATCH_DIR, C_DET_XC, C_DET_RX, C_DET_RV) = range(14)
-C_SIZE = 14
-
-# options
-(O_RTOL, O_ATOL_X, O_ATOL_V, O_ATOL_I, O_HMAX, O_H0, O_MAX_STEPS, O_EVENT_TOL, O_ZENO_V,
- O_STOP_WHEN_HELD) = range(10)
-O_SIZE = 10
-# the DigitalOptions field behind each slot, in order
-OPTION_FIELDS = ("rtol", "atol_x", "atol_v", "atol_i", "h_max", "h0", "max_steps", "event_tol",
-                 "zeno_v", "stop_when_held")
-assert len(OPTION_FIELDS) == O_SIZE
+# controller: the catch current and the detection ellipse after the core's slots
+C_CATCH_I, C_DET_XC, C_DET_RX, C_DET_RV = range(C_CORE_SIZE, C_CORE_SIZE + 4)
+C_SIZE = C_CORE_SIZE + 4
 
 # state carried between calls
 (X_T, X_X, X_V, X_IU, X_IL, X_Z, X_S, X_ONSTOP, X_MU, X_ML, X_IREF_U, X_IREF_L, X_PHASE,
  X_K, X_T0, X_KICK_T0, X_ENTERED, X_H, X_UREQ, X_XHAT, X_VHAT) = range(21)
 X_SIZE = 21
 
-# info written by the kernel
-(I_NEVENTS, I_NSTEPS, I_NREJECT, I_NRHS, I_TK, I_XK, I_VK, I_NOUT, I_NREC, I_NSWITCH,
- I_TDET, I_XDET, I_VDET, I_IU_MAX, I_IL_MAX, I_TSEAT, I_VSEAT, I_THELD, I_NSAMPLES) = range(19)
-I_SIZE = 19
-
-# event kinds beyond those of emva._kernel
-EV_CATCH_START = 15
+# info beyond the core's
+(I_NREC, I_NSWITCH, I_TDET, I_XDET, I_VDET, I_IU_MAX, I_IL_MAX, I_TSEAT, I_VSEAT, I_THELD,
+ I_NSAMPLES) = range(I_CORE_SIZE, I_CORE_SIZE + 11)
+I_SIZE = I_CORE_SIZE + 11
 
 # sample record columns
 R_T, R_XHAT, R_VHAT, R_UREQ, R_IREF_U, R_IREF_L = range(6)
 R_SIZE = 6
 
-# output columns
-OUT_X, OUT_V, OUT_U, OUT_IU, OUT_IL = range(5)
+# sample columns: the state (x, v, i_u, i_l), then the net force
+OUT_IU, OUT_IL, OUT_U = 2, 3, 4
 OUT_SIZE = 5
+N_Y = 4  # state components
 
-# local event slots
+# local event slots (turning point before impact: core rule 4)
 _EV_TURN, _EV_IMPACT, _EV_TARGET, _EV_SLIP, _EV_HYST_U, _EV_HYST_L = range(6)
 _N_EV = 6
 
 FORCE_CLOSED_FORM = 0.0
 FORCE_BICUBIC = 2.0
-
-# Runge-Kutta matrix from the tableau constants of the ideal kernel
-_A = np.array([
-    [0.0, 0.0, 0.0, 0.0, 0.0],
-    [A21, 0.0, 0.0, 0.0, 0.0],
-    [A31, A32, 0.0, 0.0, 0.0],
-    [A41, A42, A43, 0.0, 0.0],
-    [A51, A52, A53, A54, 0.0],
-    [A61, A62, A63, A64, A65],
-])
-_B = np.array([B1, 0.0, B3, B4, B5, B6, 0.0])
-_E = np.array([E1, 0.0, E3, E4, E5, E6, E7])
-
 
 # -- magnet force of one coil F(i, g) --------------------------------------------
 @nb.njit(cache=True)
@@ -291,6 +296,15 @@ def coil_didt(E, mode, i, g, gdot):
     return (mode * E[E_V] - E[E_R] * i - i * dLdg * gdot) / L
 
 
+@nb.njit(cache=True, inline="always")
+def coil_relax(E, mode, i, g, dt):
+    """Current after ``dt`` at a fixed gap ``g`` (the armature at rest): first order."""
+    L = E[E_LS] + E[E_LC] / (g + E[E_LG])
+    i_inf = mode * E[E_V] / E[E_R]
+    i_new = i_inf + (i - i_inf) * math.exp(-E[E_R] * dt / L)
+    return i_new if i_new > 0.0 else 0.0
+
+
 @nb.njit(cache=True)
 def hyst_mode(mode, i, iref, h, h2):
     """Mode of a double-band hysteresis controller after a reference change."""
@@ -380,38 +394,29 @@ def slip_value(P, f, on_stop):
 
 # -- integrator pieces -------------------------------------------------------------------
 @nb.njit(cache=True)
-def rk_stages(P, M, E, y, h, s, mu, ml, ks, ytmp, ynew, n_stages):
-    """Stages 2..n_stages of Dormand-Prince (ks[0] = f(y) on entry); ynew = 5th order."""
-    for st in range(1, n_stages):
-        for c in range(4):
-            acc = 0.0
-            for j in range(st):
-                acc += _A[st, j] * ks[j, c]
-            ytmp[c] = y[c] + h * acc
+def rk_stages(P, M, E, y, h, s, mu, ml, ks, ytmp, ynew):
+    """Stages 2-6 of Dormand-Prince (ks[0] = f(y) on entry); ynew = the 5th-order result."""
+    for st in range(1, 6):
+        for c in range(N_Y):
+            ytmp[c] = dp_arg(st, y[c], h, ks[0, c], ks[1, c], ks[2, c], ks[3, c], ks[4, c], 0.0)
         rhs(P, M, E, ytmp, s, mu, ml, ks[st])
-    for c in range(4):
-        acc = 0.0
-        for j in range(6):
-            acc += _B[j] * ks[j, c]
-        ynew[c] = y[c] + h * acc
+    for c in range(N_Y):
+        ynew[c] = dp_arg(6, y[c], h, ks[0, c], ks[1, c], ks[2, c], ks[3, c], ks[4, c], ks[5, c])
 
 
 @nb.njit(cache=True, inline="always")
 def dense_at(y, h, q, theta, out):
-    t2 = theta * theta
-    t3 = t2 * theta
-    t4 = t3 * theta
-    for c in range(4):
-        out[c] = y[c] + h * (q[0, c] * theta + q[1, c] * t2 + q[2, c] * t3 + q[3, c] * t4)
+    for c in range(N_Y):
+        out[c] = dense_eval(y[c], h, q, c, theta)
 
 
 @nb.njit(cache=True)
 def sensor_lag(z0, x0, h, q, span, wc):
     """Sensor state after ``span`` seconds along the step's x polynomial (rule 3)."""
     c1 = q[0, 0]
-    c2 = q[1, 0] / h
-    c3 = q[2, 0] / (h * h)
-    c4 = q[3, 0] / (h * h * h)
+    c2 = q[0, 1] / h
+    c3 = q[0, 2] / (h * h)
+    c4 = q[0, 3] / (h * h * h)
     x_end = x0 + span * (c1 + span * (c2 + span * (c3 + span * c4)))
     if wc == 0.0:
         return x_end
@@ -427,15 +432,21 @@ def sensor_lag(z0, x0, h, q, span, wc):
 
 
 @nb.njit(cache=True, inline="always")
+def sensor_hold(z, x, dt, wc):
+    """Sensor state after ``dt`` with the armature at rest at ``x``."""
+    if wc > 0.0:
+        return x + (z - x) * math.exp(-wc * dt)
+    return x
+
+
+@nb.njit(cache=True, inline="always")
 def event_value(kind, P, M, E, T, y, s, on_stop, mu, ml, iref_u, iref_l):
     if kind == _EV_TURN:
-        return s * y[1]
+        return turn_value(s, y[1])
     if kind == _EV_IMPACT:
-        return P[P_XMAX] - y[0] if s > 0 else y[0] - P[P_XMIN]
+        return stop_gap(P, s, y[0])
     if kind == _EV_TARGET:
-        a = (y[0] - T[T_XC]) / T[T_RX]
-        b = y[1] / T[T_RV]
-        return a * a + b * b - 1.0
+        return target_level(T, y[0], y[1])
     if kind == _EV_SLIP:
         f = -P[P_K] * (y[0] - P[P_X0]) + net_force(P, M, y[0], y[2], y[3])
         return slip_value(P, f, on_stop)
@@ -482,32 +493,12 @@ def law_force(P, C, xhat, vhat):
 
 
 @nb.njit(cache=True)
-def _log(ev_t, ev_kind, ev_x, ev_v, n_ev, t, kind, x, v):
-    if n_ev < ev_t.size:
-        ev_t[n_ev] = t
-        ev_kind[n_ev] = kind
-        ev_x[n_ev] = x
-        ev_v[n_ev] = v
-        return n_ev + 1
-    return n_ev
-
-
-@nb.njit(cache=True)
-def _fill_outputs(P, M, y, h, q, t, t_hi, t_out, out, i_out, tmp, frozen):
-    """Samples of the step [t, t + h] up to t_hi from the dense output."""
-    n_out = t_out.size
-    while i_out < n_out and t_out[i_out] <= t_hi:
-        if frozen or h <= 0.0:
-            for c in range(4):
-                tmp[c] = y[c]
-        else:
-            dense_at(y, h, q, (t_out[i_out] - t) / h, tmp)
-        out[i_out, OUT_X] = tmp[0]
-        out[i_out, OUT_V] = tmp[1]
-        out[i_out, OUT_IU] = tmp[2]
-        out[i_out, OUT_IL] = tmp[3]
-        out[i_out, OUT_U] = net_force(P, M, tmp[0], tmp[2], tmp[3])
-        i_out += 1
+def _fill_outputs(P, M, y, h, q, t, t_hi, t_out, out, i_out):
+    """Samples of the step [t, t + h] up to t_hi (h = 0: the state held); returns the next row."""
+    i0 = i_out
+    i_out = fill_samples(t_out, out, i_out, t, t_hi, h, y, q, N_Y)
+    for i in range(i0, i_out):
+        out[i, OUT_U] = net_force(P, M, out[i, OUT_X], out[i, OUT_IU], out[i, OUT_IL])
     return i_out
 
 
@@ -569,7 +560,7 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
     il_max = info[I_IL_MAX]
     status = ST_RUNNING
     t_marginal = -np.inf
-    n_ev = _log(ev_t, ev_kind, ev_x, ev_v, n_ev, t, EV_START, y[0], y[1])
+    n_ev = log_event(ev_t, ev_kind, ev_x, ev_v, n_ev, t, EV_START, y[0], y[1])
 
     while status == ST_RUNNING:
         t_sample = t0 + k * ts
@@ -582,7 +573,7 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
             k += 1
             if phase == PH_KICK and t - kick_t0 >= kick_end - 1e-15:
                 phase = PH_KEYON
-                n_ev = _log(ev_t, ev_kind, ev_x, ev_v, n_ev, t, EV_KICK_END, y[0], y[1])
+                n_ev = log_event(ev_t, ev_kind, ev_x, ev_v, n_ev, t, EV_KICK_END, y[0], y[1])
             if phase == PH_KEYON and C[C_CATCH] != 0.0:
                 a_ = (xhat - C[C_DET_XC]) / C[C_DET_RX]
                 b_ = vhat / C[C_DET_RV]
@@ -591,7 +582,7 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
                     info[I_TDET] = t
                     info[I_XDET] = xhat
                     info[I_VDET] = vhat
-                    n_ev = _log(ev_t, ev_kind, ev_x, ev_v, n_ev, t, EV_CATCH_START, y[0],
+                    n_ev = log_event(ev_t, ev_kind, ev_x, ev_v, n_ev, t, EV_CATCH_START, y[0],
                                 y[1])
             xg = xhat
             if xg < x_min:
@@ -638,7 +629,7 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
                 f = -P[P_K] * (y[0] - P[P_X0]) + net_force(P, M, y[0], y[2], y[3])
                 s_new = rest_decision(P, f, on_stop)
                 if s_new != 0:
-                    n_ev = _log(ev_t, ev_kind, ev_x, ev_v, n_ev, t,
+                    n_ev = log_event(ev_t, ev_kind, ev_x, ev_v, n_ev, t,
                                 EV_LEAVE_STOP if on_stop != 0 else EV_SLIP, y[0], 0.0)
                     s = s_new
                     on_stop = 0
@@ -658,54 +649,38 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
         quiet = s == 0 and (not coil or (y[2] == 0.0 and y[3] == 0.0 and iref_u == 0.0
                                          and iref_l == 0.0))
         if quiet:
-            i_out = _fill_outputs(P, M, y, 0.0, q, t, t_next, t_out, out, i_out, ytmp, True)
-            if wc > 0.0:
-                z = y[0] + (z - y[0]) * math.exp(-wc * (t_next - t))
-            else:
-                z = y[0]
+            i_out = _fill_outputs(P, M, y, 0.0, q, t, t_next, t_out, out, i_out)
+            z = sensor_hold(z, y[0], t_next - t, wc)
             t = t_next
             continue
 
         # ---- one Dormand-Prince step on the frozen discrete state --------------------------
-        if h > h_max:
-            h = h_max
-        last = False
-        if t + h >= t_next:
-            h = t_next - t
-            last = True
-        if h < 1e-15 * max(1.0, abs(t)) and not last:
+        h, last = clamp_step(t, h, h_max, t_next)
+        if step_underflow(t, h, last):
             status = ST_UNDERFLOW
             break
         if n_steps + n_rej >= max_steps:
             status = ST_MAX_STEPS
             break
         rhs(P, M, E, y, s, mu, ml, ks[0])
-        rk_stages(P, M, E, y, h, s, mu, ml, ks, ytmp, ynew, 6)
+        rk_stages(P, M, E, y, h, s, mu, ml, ks, ytmp, ynew)
         rhs(P, M, E, ynew, s, mu, ml, ks[6])
         n_rhs += 7
-        err = 0.0
-        for c in range(4):
-            ec = 0.0
-            for j in range(7):
-                ec += _E[j] * ks[j, c]
-            sc = atol[c] + rtol * max(abs(y[c]), abs(ynew[c]))
-            err += (h * ec / sc) ** 2
-        err = math.sqrt(0.25 * err)
+        sq = 0.0
+        for c in range(N_Y):
+            sq += dp_err_sq(h, y[c], ynew[c], ks[0, c], ks[2, c], ks[3, c], ks[4, c], ks[5, c],
+                            ks[6, c], atol[c], rtol)
+        err = dp_err_norm(sq, N_Y)
         if not (err <= 1.0):
             n_rej += 1
-            if err != err:
-                h *= 0.1
-            else:
-                h *= max(0.2, 0.9 * err ** -0.2)
+            h = step_shrink(h, err)
             continue
         n_steps += 1
-        fac = 10.0 if err == 0.0 else min(10.0, 0.9 * err ** -0.2)
-        h_next = h * fac
-        for jj in range(4):
-            for c in range(4):
-                q[jj, c] = (ks[0, c] * DP[0, jj] + ks[2, c] * DP[2, jj] + ks[3, c] * DP[3, jj]
-                            + ks[4, c] * DP[4, jj] + ks[5, c] * DP[5, jj]
-                            + ks[6, c] * DP[6, jj])
+        h_next = step_grow(h, err)
+        for c in range(N_Y):
+            for jj in range(4):
+                q[c, jj] = dp_dense_coef(jj, ks[0, c], ks[2, c], ks[3, c], ks[4, c], ks[5, c],
+                                         ks[6, c])
 
         # ---- events on [t, t + h] ----------------------------------------------------------
         active[:] = False
@@ -721,6 +696,7 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
             active[_EV_HYST_L] = True
         best_theta = 2.0
         best = -1
+        theta_turn = -1.0  # a turning point inside the step, if any
         for e in range(_N_EV):
             if not active[e]:
                 continue
@@ -731,7 +707,10 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
             hi = -1.0
             if gb <= 0.0 and not (e == _EV_TARGET and gb == 0.0):
                 hi = 1.0
-            elif e == _EV_TARGET:
+            elif e == _EV_IMPACT and theta_turn > 0.0:
+                # past the stop and back within the step (core rule 4)
+                hi = impact_bracket(P, s, dense_eval(y[0], h, q, 0, theta_turn), theta_turn)
+            elif e == _EV_TARGET and target_near(T, y[0], ynew[0], y[1], ynew[1], h):
                 for qq in range(1, 4):
                     dense_at(y, h, q, 0.25 * qq, ytmp)
                     if event_value(e, P, M, E, T, ytmp, s, on_stop, mu, ml, iref_u,
@@ -760,41 +739,26 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
                 glo = gq
             dense_at(y, h, q, hi, ytmp)
             ghi = event_value(e, P, M, E, T, ytmp, s, on_stop, mu, ml, iref_u, iref_l)
-            a_th = lo
-            b_th = hi
-            fa = glo
-            fb = ghi
-            keep = 0
+            a_th, b_th, fa, fb, keep = lo, hi, glo, ghi, 0
             for _it in range(200):
                 if (b_th - a_th) * h <= etol:
                     break
-                c_th = b_th - fb * (b_th - a_th) / (fb - fa) if fb != fa else 0.5 * (a_th + b_th)
-                if not (a_th < c_th < b_th):
-                    c_th = 0.5 * (a_th + b_th)
+                c_th = illinois_guess(a_th, b_th, fa, fb)
                 dense_at(y, h, q, c_th, ytmp)
                 fc = event_value(e, P, M, E, T, ytmp, s, on_stop, mu, ml, iref_u, iref_l)
-                if fc > 0.0:
-                    a_th = c_th
-                    fa = fc
-                    if keep == -1:
-                        fb *= 0.5
-                    keep = -1
-                else:
-                    b_th = c_th
-                    fb = fc
-                    if keep == 1:
-                        fa *= 0.5
-                    keep = 1
+                a_th, b_th, fa, fb, keep = illinois_update(a_th, b_th, fa, fb, keep, c_th, fc)
+            if e == _EV_TURN:
+                theta_turn = b_th
             if b_th < best_theta:
                 best_theta = b_th
                 best = e
 
         if best < 0:
             t_new = t_next if last else t + h
-            i_out = _fill_outputs(P, M, y, h, q, t, t_new, t_out, out, i_out, ytmp, False)
+            i_out = _fill_outputs(P, M, y, h, q, t, t_new, t_out, out, i_out)
             z = sensor_lag(z, y[0], h, q, h, wc)
             t = t_new
-            for c in range(4):
+            for c in range(N_Y):
                 y[c] = ynew[c]
             h = h_next
             if phase != PH_CATCH:
@@ -807,17 +771,23 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
         # ---- an event at theta: redo the step to it -----------------------------------------
         h_ev = best_theta * h
         if h_ev > 0.0:
-            rk_stages(P, M, E, y, h_ev, s, mu, ml, ks, ytmp, yev, 6)
-            n_rhs += 5
+            # for an impact, Newton steps on the redone step land it on the stop
+            for _newton in range(3):
+                rk_stages(P, M, E, y, h_ev, s, mu, ml, ks, ytmp, yev)
+                n_rhs += 5
+                dt_fix = landing_dt(P, s, yev[0], yev[1], h_ev, h) if best == _EV_IMPACT else 0.0
+                if dt_fix == 0.0:
+                    break
+                h_ev += dt_fix
         else:
-            for c in range(4):
+            for c in range(N_Y):
                 yev[c] = y[c]
         t_ev = t + h_ev
-        i_out = _fill_outputs(P, M, y, h, q, t, t_ev, t_out, out, i_out, ytmp, False)
+        i_out = _fill_outputs(P, M, y, h, q, t, t_ev, t_out, out, i_out)
         if h_ev > 0.0:
             z = sensor_lag(z, y[0], h, q, h_ev, wc)
         t = t_ev
-        for c in range(4):
+        for c in range(N_Y):
             y[c] = yev[c]
         h = max(h_next, 1e-9) if h_ev > 0.0 else h
         if phase != PH_CATCH:
@@ -835,15 +805,15 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
             else:
                 f = -P[P_K] * (y[0] - P[P_X0]) + net_force(P, M, y[0], y[2], y[3])
                 s_new = rest_decision(P, f, 0)
-            n_ev = _log(ev_t, ev_kind, ev_x, ev_v, n_ev, t, EV_TURN if s_new != 0 else EV_STICK,
-                        y[0], 0.0)
+            n_ev = log_event(ev_t, ev_kind, ev_x, ev_v, n_ev, t,
+                             EV_TURN if s_new != 0 else EV_STICK, y[0], 0.0)
             s = s_new
         elif best == _EV_IMPACT:
             stop = s
             y[0] = x_max if s > 0 else x_min
             v_in = y[1]
             y[1] = -P[P_R] * v_in
-            n_ev = _log(ev_t, ev_kind, ev_x, ev_v, n_ev, t, EV_IMPACT, y[0], v_in)
+            n_ev = log_event(ev_t, ev_kind, ev_x, ev_v, n_ev, t, EV_IMPACT, y[0], v_in)
             if phase == PH_CATCH and math.isnan(info[I_TSEAT]) and stop == C[C_CATCH_DIR]:
                 info[I_TSEAT] = t
                 info[I_VSEAT] = v_in
@@ -851,10 +821,20 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
             away = rest_decision(P, f, stop)
             if (abs(y[1]) < zeno_v and away == 0) or y[1] == 0.0:
                 if away == 0:
+                    # sum the remaining impacts (core rule 6), up to the next sample
+                    # instant, where the controller may change the force
+                    dt_z = min(zeno_time(y[1], abs(f) / P[P_M], P[P_R]), t_next - t)
                     y[1] = 0.0
                     s = 0
                     on_stop = stop
-                    n_ev = _log(ev_t, ev_kind, ev_x, ev_v, n_ev, t, EV_REST_ON_STOP, y[0], 0.0)
+                    if dt_z > 0.0:
+                        i_out = _fill_outputs(P, M, y, 0.0, q, t, t + dt_z, t_out, out, i_out)
+                        z = sensor_hold(z, y[0], dt_z, wc)
+                        if coil:
+                            y[2] = coil_relax(E, mu, y[2], y[0], dt_z)
+                            y[3] = coil_relax(E, ml, y[3], P[P_XM] - y[0], dt_z)
+                        t += dt_z
+                    n_ev = log_event(ev_t, ev_kind, ev_x, ev_v, n_ev, t, EV_REST_ON_STOP, y[0], 0.0)
                     if phase == PH_CATCH and stop == C[C_CATCH_DIR]:
                         if math.isnan(info[I_THELD]):
                             info[I_THELD] = t
@@ -870,7 +850,7 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
             s_new = 1 if f > 0.0 else -1
             if on_stop == s_new:
                 s_new = -s_new
-            n_ev = _log(ev_t, ev_kind, ev_x, ev_v, n_ev, t,
+            n_ev = log_event(ev_t, ev_kind, ev_x, ev_v, n_ev, t,
                         EV_LEAVE_STOP if on_stop != 0 else EV_SLIP, y[0], 0.0)
             s = s_new
             on_stop = 0
@@ -889,7 +869,7 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
             info[I_TK] = t
             info[I_XK] = y[0]
             info[I_VK] = y[1]
-            n_ev = _log(ev_t, ev_kind, ev_x, ev_v, n_ev, t, EV_TARGET, y[0], y[1])
+            n_ev = log_event(ev_t, ev_kind, ev_x, ev_v, n_ev, t, EV_TARGET, y[0], y[1])
             if T[T_TERMINAL] != 0.0:
                 status = ST_TARGET
         if n_ev >= ev_t.size:
@@ -914,6 +894,9 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
     X[X_UREQ] = u_req
     X[X_XHAT] = xhat
     X[X_VHAT] = vhat
+    info[I_T] = t
+    info[I_X] = y[0]
+    info[I_V] = y[1]
     info[I_NEVENTS] = n_ev
     info[I_NSTEPS] = n_steps
     info[I_NREJECT] = n_rej

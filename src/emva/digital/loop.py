@@ -1,8 +1,10 @@
 """The sampled control loop in the event-driven simulator: the public entry point.
 
 :func:`simulate_digital` packs the plant, the chain of Fig. 20 and the key-on
-law into arrays, runs the compiled kernel (:mod:`emva.digital._kernel`, whose
-docstring is the contract) and returns a :class:`DigitalTrajectory`, whose
+law into arrays (with the checks and packing of :mod:`emva._setup`, shared with
+:func:`emva.simulate`), runs the compiled kernel (:mod:`emva.digital._kernel` over
+the core :mod:`emva._core`, whose docstrings are the contract) and returns a
+:class:`DigitalTrajectory`, whose
 fields match the ideal :class:`~emva.simulate.Trajectory` plus the coil
 currents and the controller's own samples. :class:`DigitalLoop` keeps the
 whole state between calls, so a sweep can change the gain and go on.
@@ -15,12 +17,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .. import _kernel as K
+from .. import _layout as L
+from .. import _setup
+from .._records import EventLog, StateSample
 from ..control import Catch, KeyOnLaw
 from ..errors import ParameterError
-from ..magnet import force_law_from_params
 from ..params import Params
-from ..simulate import EventLog, Plant, SimulationOptions
+from ..simulate import Plant, SimulationOptions
 from ..target import TargetRegion
 from . import _kernel as DK
 from .actuator import ForceTable
@@ -29,8 +32,10 @@ from .chain import DigitalChain
 __all__ = ["DigitalEventLog", "DigitalLoop", "DigitalOptions", "DigitalTrajectory",
            "simulate_digital", "EVENT_NAMES"]
 
-#: event kinds: those of the ideal simulator, then the digital ones
-EVENT_NAMES = K.EVENT_NAMES + ("catch_start",)
+#: event kinds (one table for every simulator)
+EVENT_NAMES = L.EVENT_NAMES
+#: the event log of every simulator (``catch_start`` is the bench's own kind)
+DigitalEventLog = EventLog
 
 
 @dataclass(frozen=True)
@@ -41,33 +46,6 @@ class DigitalOptions(SimulationOptions):
 
     rtol: float = 1e-9
     atol_i: float = 1e-8
-
-    def pack(self, fields: tuple[str, ...] = DK.OPTION_FIELDS) -> np.ndarray:
-        return super().pack(fields)
-
-
-class DigitalEventLog(EventLog):
-    """:class:`~emva.simulate.EventLog` with the digital kinds (``catch_start``)."""
-
-    @property
-    def kind(self) -> list[str]:
-        return [EVENT_NAMES[c] for c in self.code]
-
-    def of_kind(self, *kinds: str) -> DigitalEventLog:
-        codes = [EVENT_NAMES.index(k) for k in kinds]
-        m = np.isin(self.code, codes)
-        return DigitalEventLog(self.t[m], self.code[m], self.x[m], self.v[m])
-
-    def records(self) -> list[dict]:
-        return [{"t": float(t), "kind": EVENT_NAMES[c], "x": float(x), "v": float(v)}
-                for t, c, x, v in zip(self.t, self.code, self.x, self.v, strict=True)]
-
-
-@dataclass(frozen=True)
-class StateSample:
-    t: float
-    x: float
-    v: float
 
 
 @dataclass(frozen=True)
@@ -104,7 +82,7 @@ class DigitalTrajectory:
     u: np.ndarray
     i_upper: np.ndarray
     i_lower: np.ndarray
-    events: DigitalEventLog
+    events: EventLog
     status: str
     final: dict
     stats: dict
@@ -137,14 +115,10 @@ class DigitalTrajectory:
         for name in ("entry", "detection", "seat"):
             s = getattr(self, name)
             if s is not None:
-                out[name] = {"t": s.t, "x": s.x, "v": s.v}
+                out[name] = s.to_dict()
         if events:
             out["events"] = self.events.records()
         return out
-
-
-def _nan_to_none(t: float, x: float, v: float) -> StateSample | None:
-    return None if math.isnan(t) else StateSample(float(t), float(x), float(v))
 
 
 class DigitalLoop:
@@ -166,22 +140,15 @@ class DigitalLoop:
         self.chain = chain or DigitalChain.from_params(params)
         self.options = options or DigitalOptions()
         self.plant = plant or Plant.from_params(params)
-        self.force = ForceTable.from_law(force_law_from_params(params))
+        # the plant's force law, tabulated once per plant (not per loop or gain)
+        self.force = self.plant.derived("force_table",
+                                        lambda: ForceTable.from_law(self.plant.law))
         self.catch = catch
-        if catch is not None and target is None:
-            target = TargetRegion.from_params(params, catch.stop)
-        self.target = target
+        self.target = _setup.resolve_target(params, target, catch)
         self.stop_at_target = stop_at_target
         self.stream = stream
         self._calls = 0
-        x_init = params.x0 if x_init is None else float(x_init)
-        lo, hi = params["plant.x_min"], params["plant.x_max"]
-        if not math.isfinite(x_init) or not lo <= x_init <= hi:
-            raise ParameterError(
-                f"x_init = {x_init:g} m lies outside the stroke [{lo:g}, {hi:g}] m "
-                f"(positions are in metres, measured from the upper core)")
-        if not math.isfinite(v_init) or abs(v_init) > 100:
-            raise ParameterError(f"v_init = {v_init:g} m/s: expected a finite speed below 100 m/s")
+        x_init, v_init = _setup.check_initial(params, x_init, v_init)
         self.eps = self.chain.dead_zone() if self.control.law != "none" else 0.0
         imax = params["magnet.Imax"]
         iref_max = self.chain.iref_max(imax)
@@ -192,10 +159,10 @@ class DigitalLoop:
         self.E = self._pack_coil(iref_max)
         self.S = self._pack_sensor()
         self.C = self._pack_control()
-        self.T = self._pack_target()
+        self.T = _setup.pack_target(self.target, stop_at_target)
         self.B, self.A = self.chain.estimator.coefficients()
         self.O = self.options.pack()
-        self.X = self._initial_state(x_init, float(v_init), float(t_start))
+        self.X = self._initial_state(x_init, v_init, float(t_start))
         self.W = self.chain.estimator.initial_state(x_init + self.chain.sensor.offset)
 
     # -- packing ---------------------------------------------------------------
@@ -216,36 +183,17 @@ class DigitalLoop:
         return a
 
     def _pack_control(self) -> np.ndarray:
-        p, law = self.params, self.control
-        c = np.zeros(DK.C_SIZE)
-        c[DK.C_LAW] = {"none": K.LAW_NONE, "paper": K.LAW_PAPER,
-                       "energy": K.LAW_ENERGY}[law.law]
-        c[DK.C_K] = law.K
-        c[DK.C_EPS] = self.eps
+        p = self.params
         stop = self.target.stop if self.target is not None else p["target.stop"]
-        x_stop = p["plant.x_max"] if stop == "open" else p["plant.x_min"]
-        c[DK.C_ESTAR] = 0.5 * p["plant.k"] * (x_stop - p.x0) ** 2
-        if law.kickoff is not None and law.kickoff.duration > 0:
-            c[DK.C_KICK_T] = law.kickoff.duration
-            c[DK.C_KICK_F] = law.kickoff.force
-            c[DK.C_KICK_DIR] = 1.0 if law.kickoff.direction == "open" else -1.0
-            c[DK.C_KICK_N] = law.kickoff.pulses
-        if self.catch is not None and self.target is not None:
-            c[DK.C_CATCH] = 1.0
-            c[DK.C_CATCH_I] = min(self.catch.current, p["magnet.Imax"])
-            c[DK.C_CATCH_DIR] = 1.0 if self.catch.stop == "open" else -1.0
+        catch = self.catch if self.target is not None else None
+        c = _setup.pack_control(p, self.control, eps=self.eps, stop=stop, catch=catch,
+                                size=DK.C_SIZE)
+        if catch is not None:
+            c[DK.C_CATCH_I] = min(catch.current, p["magnet.Imax"])
             c[DK.C_DET_XC] = self.target.xc
             c[DK.C_DET_RX] = self.target.rx
             c[DK.C_DET_RV] = self.target.rv
         return c
-
-    def _pack_target(self) -> np.ndarray:
-        t = np.zeros(K.T_SIZE)
-        if self.target is not None:
-            t[K.T_ON] = 1.0
-            t[K.T_XC], t[K.T_RX], t[K.T_RV] = self.target.xc, self.target.rx, self.target.rv
-            t[K.T_TERMINAL] = 1.0 if self.stop_at_target else 0.0
-        return t
 
     def _initial_state(self, x: float, v: float, t0: float) -> np.ndarray:
         p = self.params
@@ -262,8 +210,8 @@ class DigitalLoop:
         X[DK.X_S] = 1 if v > 0 else (-1 if v < 0 else 0)
         X[DK.X_ONSTOP] = on_stop
         kick = self.control.kickoff
-        X[DK.X_PHASE] = K.PH_KICK if (kick is not None and kick.duration > 0
-                                      and kick.force > 0) else K.PH_KEYON
+        X[DK.X_PHASE] = L.PH_KICK if (kick is not None and kick.duration > 0
+                                      and kick.force > 0) else L.PH_KEYON
         X[DK.X_T0] = t0
         X[DK.X_KICK_T0] = t0
         X[DK.X_H] = self.options.h0
@@ -287,39 +235,26 @@ class DigitalLoop:
     def run(self, t_end: float, t_eval: np.ndarray | int | None = None) -> DigitalTrajectory:
         """Advance to ``t_end`` and return what happened since the last call."""
         t0 = self.t
-        if not (math.isfinite(t_end) and t_end >= t0):
-            raise ParameterError(f"t_end = {t_end:g} s: expected a finite time >= {t0:g} s")
-        if t_eval is None:
-            t_out = np.zeros(0)
-        elif isinstance(t_eval, int | np.integer):
-            t_out = np.linspace(t0, t_end, int(t_eval))
-        else:
-            t_out = np.asarray(t_eval, dtype=float)
-            if t_out.size and np.any(np.diff(t_out) < 0):
-                raise ParameterError("t_eval: sample times must be sorted")
+        t_end = _setup.check_t_end(t_end, t0)
+        t_out = _setup.sample_times(t_eval, t0, t_end)
         ts = self.chain.sample_period
         n_samples = int(math.floor((t_end - t0) / ts)) + 2
         noise = self.chain.sensor.noise(n_samples, stream=self.stream * 100_003 + self._calls)
         self._calls += 1
         out = np.zeros((t_out.size, DK.OUT_SIZE))
         rec = np.zeros((n_samples, DK.R_SIZE))
-        m = self.options.max_events
-        ev_t, ev_kind = np.zeros(m), np.zeros(m, dtype=np.int64)
-        ev_x, ev_v = np.zeros(m), np.zeros(m)
-        info = np.zeros(DK.I_SIZE)
-        for i in (DK.I_TK, DK.I_XK, DK.I_VK, DK.I_TDET, DK.I_XDET, DK.I_VDET, DK.I_TSEAT,
-                  DK.I_VSEAT, DK.I_THELD):
+        ev = _setup.event_buffers(self.options.max_events)
+        info = _setup.info_array(DK.I_SIZE)
+        for i in (DK.I_TDET, DK.I_XDET, DK.I_VDET, DK.I_TSEAT, DK.I_VSEAT, DK.I_THELD):
             info[i] = np.nan
         status = DK.digital_kernel(
             self.plant.P, self.force.data, self.E, self.S, self.C, self.T, self.O, self.B,
-            self.A, self.X, self.W, noise, float(t_end), t_out, out, rec, ev_t, ev_kind, ev_x,
-            ev_v, info)
-        return self._result(status, t_out, out, rec, ev_t, ev_kind, ev_x, ev_v, info)
+            self.A, self.X, self.W, noise, t_end, t_out, out, rec, *ev, info)
+        return self._result(status, t_out, out, rec, ev, info)
 
-    def _result(self, status, t_out, out, rec, ev_t, ev_kind, ev_x, ev_v, info):
-        ne, n_out, n_rec = int(info[DK.I_NEVENTS]), int(info[DK.I_NOUT]), int(info[DK.I_NREC])
-        events = DigitalEventLog(ev_t[:ne].copy(), ev_kind[:ne].copy(), ev_x[:ne].copy(),
-                                 ev_v[:ne].copy())
+    def _result(self, status, t_out, out, rec, ev, info):
+        n_out, n_rec = int(info[L.I_NOUT]), int(info[DK.I_NREC])
+        events = EventLog.from_buffers(int(info[L.I_NEVENTS]), *ev)
         r = rec[:n_rec]
         controller = ControllerRecord(r[:, DK.R_T].copy(), r[:, DK.R_XHAT].copy(),
                                       r[:, DK.R_VHAT].copy(), r[:, DK.R_UREQ].copy(),
@@ -329,19 +264,19 @@ class DigitalLoop:
         held = info[DK.I_THELD]
         return DigitalTrajectory(
             params=self.params, control=self.control, chain=self.chain,
-            t=t_out[:n_out].copy(), x=o[:, DK.OUT_X].copy(), v=o[:, DK.OUT_V].copy(),
+            t=t_out[:n_out].copy(), x=o[:, L.OUT_X].copy(), v=o[:, L.OUT_V].copy(),
             u=o[:, DK.OUT_U].copy(), i_upper=o[:, DK.OUT_IU].copy(),
-            i_lower=o[:, DK.OUT_IL].copy(), events=events, status=K.STATUS_NAMES[status],
+            i_lower=o[:, DK.OUT_IL].copy(), events=events, status=L.STATUS_NAMES[status],
             final={"t": float(X[DK.X_T]), "x": float(X[DK.X_X]), "v": float(X[DK.X_V]),
                    "i_upper": float(X[DK.X_IU]), "i_lower": float(X[DK.X_IL])},
-            stats={"steps": int(info[DK.I_NSTEPS]), "rejected": int(info[DK.I_NREJECT]),
-                   "rhs_evaluations": int(info[DK.I_NRHS]), "events": ne,
+            stats={"steps": int(info[L.I_NSTEPS]), "rejected": int(info[L.I_NREJECT]),
+                   "rhs_evaluations": int(info[L.I_NRHS]), "events": len(events),
                    "samples": int(info[DK.I_NSAMPLES]),
                    "coil_switches": int(info[DK.I_NSWITCH])},
             controller=controller, eps=self.eps,
-            entry=_nan_to_none(info[DK.I_TK], info[DK.I_XK], info[DK.I_VK]),
-            detection=_nan_to_none(info[DK.I_TDET], info[DK.I_XDET], info[DK.I_VDET]),
-            seat=_nan_to_none(info[DK.I_TSEAT], self.catch_x(), info[DK.I_VSEAT]),
+            entry=StateSample.or_none(info[L.I_TK], info[L.I_XK], info[L.I_VK]),
+            detection=StateSample.or_none(info[DK.I_TDET], info[DK.I_XDET], info[DK.I_VDET]),
+            seat=StateSample.or_none(info[DK.I_TSEAT], self.catch_x(), info[DK.I_VSEAT]),
             t_held=None if math.isnan(held) else float(held),
             keyon_current_max=(float(info[DK.I_IU_MAX]), float(info[DK.I_IL_MAX])),
             target=self.target, catch=self.catch, _plant=self.plant,
