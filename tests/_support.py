@@ -53,3 +53,26 @@ def bounce_law() -> emva.KeyOnLaw:
     """No feedback; a 30 ms pulse asking 1 kN, i.e. the full coil force F(Imax, xM - x)."""
     return emva.KeyOnLaw(K=0.0, law="none", kickoff=emva.Kickoff(KICK_T, 1000.0, "open"),
                          saturate=True)
+
+
+#: the simulators every closed-form, event-location and property test runs through:
+#: the ideal loop and the virtual bench with the ideal chain (no noise, lag or coils)
+SIMULATORS = ("ideal", "bench")
+BENCH_TS = 1e-4  # s: the bench's sample period in those tests
+
+
+def run(simulator: str, params: emva.Params, control: emva.KeyOnLaw, *,
+        options: emva.SimulationOptions | None = None, ts: float = BENCH_TS, **kwargs: Any):
+    """``emva.simulate`` or ``simulate_digital`` with ``DigitalChain.ideal(ts, params)``,
+    with the same integrator settings (the bench's own defaults when none are given)."""
+    if simulator == "ideal":
+        return emva.simulate(params, control, options=options, **kwargs)
+    from dataclasses import fields
+
+    from emva.digital import DigitalChain, simulate_digital
+    from emva.digital.loop import DigitalOptions
+
+    bench_options = (DigitalOptions() if options is None else DigitalOptions(
+        **{f.name: getattr(options, f.name) for f in fields(options)}))
+    return simulate_digital(params, control, chain=DigitalChain.ideal(ts, params),
+                            options=bench_options, **kwargs)

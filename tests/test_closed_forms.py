@@ -3,6 +3,11 @@
 (a) Coulomb oscillator, (b) frictionless free oscillation, (c) viscous
 damping, (d) bouncing on a stop with restitution. All open loop (no control
 input) except (d), whose force into the stop is a long kick-off pulse.
+
+Each runs through both simulators (``SIMULATORS``): the ideal loop and the
+virtual bench with the ideal chain. Open loop, or with a constant pulse that
+the ideal actuator applies at its bound, sampling changes nothing, so both
+meet the same closed forms to the same tolerances.
 """
 
 from __future__ import annotations
@@ -14,15 +19,19 @@ import pytest
 from _support import (
     ACCURATE,
     KICK_T,
+    SIMULATORS,
     TIGHT,
     bounce_law,
     energy,
     frictionless,
     omega,
+    run,
     variant,
 )
 
 import emva
+
+pytestmark = pytest.mark.parametrize("sim", SIMULATORS)
 
 # -- (a) Coulomb oscillator: Fs = Fc, b = 0, K = 0 ---------------------------------
 
@@ -42,14 +51,15 @@ def coulomb_turning_points(d0: float, fc: float, fs: float, k: float) -> np.ndar
 
 @pytest.mark.parametrize(("fc", "d0"), [(4.0, 3.0e-3 + 1.3e-5), (2.5, -2.7e-3 - 7.1e-6),
                                         (13.9, 3.1e-3)])
-def test_coulomb_oscillator_loses_2fc_over_k_each_half_swing(fc: float, d0: float) -> None:
+def test_coulomb_oscillator_loses_2fc_over_k_each_half_swing(sim: str, fc: float,
+                                                             d0: float) -> None:
     params = variant(friction__Fc=fc, friction__Fs=fc, friction__b=0.0)
     k, x0 = params["plant.k"], params.x0
     half_period = math.pi / omega(params)
     expected = coulomb_turning_points(d0, fc, fc, k)
     assert expected.size >= 5  # a real test: several half swings
 
-    traj = emva.simulate(params, emva.OPEN_LOOP, x_init=x0 + d0, t_end=(expected.size + 3)
+    traj = run(sim, params, emva.OPEN_LOOP, x_init=x0 + d0, t_end=(expected.size + 3)
                          * half_period)  # default SimulationOptions suffice
 
     assert traj.status == "rest"
@@ -68,7 +78,7 @@ def test_coulomb_oscillator_loses_2fc_over_k_each_half_swing(fc: float, d0: floa
 
 
 @pytest.mark.parametrize("d0", [2.0e-3, -3.0e-3])
-def test_free_oscillation_keeps_energy_over_1000_periods(d0: float) -> None:
+def test_free_oscillation_keeps_energy_over_1000_periods(sim: str, d0: float) -> None:
     # Stops at x0 -/+ 3.22 mm: amplitudes of 2 and 3 mm never touch them.
     # Integrator: TIGHT = SimulationOptions(rtol=1e-13, atol_x=1e-16,
     # atol_v=1e-13); the defaults (rtol = 1e-8) lose 3.7e-5 relative over 1,000
@@ -77,7 +87,7 @@ def test_free_oscillation_keeps_energy_over_1000_periods(d0: float) -> None:
     x0 = params.x0
     period = 2.0 * math.pi / omega(params)
     t_end = 1000.25 * period  # end between two turning points, not on one
-    traj = emva.simulate(params, emva.OPEN_LOOP, x_init=x0 + d0, t_end=t_end,
+    traj = run(sim, params, emva.OPEN_LOOP, x_init=x0 + d0, t_end=t_end,
                          t_eval=4001, options=TIGHT)
     assert traj.status == "completed"
     e0 = energy(params, x0 + d0, 0.0)
@@ -129,11 +139,11 @@ def damped_turn_times(params: emva.Params, d0: float, v0: float, t_end: float) -
 
 @pytest.mark.parametrize(("b", "d0", "v0", "t_end"),
                          [(7.5, 2.5e-3, -0.3, 0.2), (60.0, -2.0e-3, 1.0, 0.05)])
-def test_viscous_damping_matches_the_damped_oscillator(b: float, d0: float, v0: float,
-                                                       t_end: float) -> None:
+def test_viscous_damping_matches_the_damped_oscillator(sim: str, b: float, d0: float,
+                                                       v0: float, t_end: float) -> None:
     params = frictionless(friction__b=b)
     x0 = params.x0
-    traj = emva.simulate(params, emva.OPEN_LOOP, x_init=x0 + d0, v_init=v0, t_end=t_end,
+    traj = run(sim, params, emva.OPEN_LOOP, x_init=x0 + d0, v_init=v0, t_end=t_end,
                          t_eval=4001)  # default SimulationOptions
     assert traj.status == "completed"
     assert len(traj.events.of_kind("impact", "stick")) == 0
@@ -167,7 +177,8 @@ def first_impact_speed(params: emva.Params) -> float:
 
 
 @pytest.mark.parametrize(("r", "accurate"), [(0.5, True), (0.8, True), (0.8, False)])
-def test_bounce_on_a_stop_is_geometric_then_rests_then_leaves(r: float, accurate: bool) -> None:
+def test_bounce_on_a_stop_is_geometric_then_rests_then_leaves(sim: str, r: float,
+                                                              accurate: bool) -> None:
     # Frictionless and the force only depends on x, so every flight off the stop
     # returns at the speed it left: incoming speeds are exactly v1 r^n. With
     # ACCURATE = SimulationOptions(rtol=1e-11, atol_x=1e-14, atol_v=1e-11) they
@@ -175,7 +186,7 @@ def test_bounce_on_a_stop_is_geometric_then_rests_then_leaves(r: float, accurate
     params = frictionless(impact__r=r)
     options = ACCURATE if accurate else emva.SimulationOptions()
     zeno_v = options.zeno_v
-    traj = emva.simulate(params, bounce_law(), t_end=KICK_T + 5e-4, options=options)
+    traj = run(sim, params, bounce_law(), t_end=KICK_T + 5e-4, options=options)
     ev = traj.events
     impacts = ev.of_kind("impact")
     v1 = first_impact_speed(params)
@@ -205,18 +216,19 @@ def test_bounce_on_a_stop_is_geometric_then_rests_then_leaves(r: float, accurate
     assert traj.status == "completed" and traj.final["v"] < 0.0
 
 
-def test_bounce_without_restitution_rests_at_the_first_impact() -> None:
+def test_bounce_without_restitution_rests_at_the_first_impact(sim: str) -> None:
     params = frictionless(impact__r=0.0)
-    traj = emva.simulate(params, bounce_law(), t_end=KICK_T / 2)
+    traj = run(sim, params, bounce_law(), t_end=KICK_T / 2)
     kinds = traj.events.kind
     assert kinds == ["start", "impact", "rest_on_stop"]
     assert traj.status == "held"
-    assert traj.final == {"t": KICK_T / 2, "x": params["plant.x_max"], "v": 0.0}
+    final = {key: traj.final[key] for key in ("t", "x", "v")}
+    assert final == {"t": KICK_T / 2, "x": params["plant.x_max"], "v": 0.0}
 
 
-def test_elastic_bounce_returns_to_the_release_point() -> None:
+def test_elastic_bounce_returns_to_the_release_point(sim: str) -> None:
     params = frictionless(impact__r=1.0)
-    traj = emva.simulate(params, bounce_law(), t_end=KICK_T - 1e-3, options=ACCURATE)
+    traj = run(sim, params, bounce_law(), t_end=KICK_T - 1e-3, options=ACCURATE)
     impacts = traj.events.of_kind("impact")
     turns = traj.events.of_kind("turn")
     assert len(impacts) >= 3 and len(traj.events.of_kind("rest_on_stop")) == 0

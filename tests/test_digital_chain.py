@@ -32,12 +32,12 @@ def test_sensor_lag_is_exact_along_a_polynomial():
     """rule 3: z' = wc (x - z) along x(t) = x0 + h sum q_j (t/h)^(j+1)."""
     h, x0, z0, wc = 5e-5, 3.5e-3, 3.4e-3, 2 * math.pi * 37e3
     q = np.zeros((4, 4))
-    q[:, 0] = [0.8, -0.3, 0.05, -0.02]  # m/s: a few micrometres over the step
+    q[0, :] = [0.8, -0.3, 0.05, -0.02]  # m/s, x's row: a few micrometres over the step
     span = 0.7 * h
 
     def x_of(t):
         th = t / h
-        return x0 + h * sum(q[j, 0] * th ** (j + 1) for j in range(4))
+        return x0 + h * sum(q[0, j] * th ** (j + 1) for j in range(4))
 
     sol = solve_ivp(lambda t, z: wc * (x_of(t) - z), (0, span), [z0], rtol=1e-13,
                     atol=1e-18, method="DOP853")

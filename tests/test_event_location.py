@@ -6,6 +6,13 @@ impact and the turning point past the stop. The expected values are closed
 forms (frictionless, so energy decides the impact speed) or follow from the
 kernel's own event log (a turning point inside the target region means the
 region was entered before it). Each case was found by the property tests.
+
+The cases run through both simulators (``SIMULATORS``: the ideal loop and
+the virtual bench with the ideal chain). Open loop they meet the same
+numbers; under the sampled law ``K sign(v)`` of the grazing case the bench
+differs from the ideal loop to first order in the sample period ``Ts`` (the
+force acts on the velocity of the previous samples), which its own test
+states and checks.
 """
 
 from __future__ import annotations
@@ -14,7 +21,7 @@ import math
 
 import numpy as np
 import pytest
-from _support import ACCURATE, TIGHT, preset
+from _support import ACCURATE, SIMULATORS, TIGHT, preset, run
 from reference_sim import simulate_reference
 
 import emva
@@ -60,11 +67,12 @@ def test_reference_sees_the_slow_impact() -> None:
     assert in_stroke(params, np.array([e.x for e in ref.events]))
 
 
-def test_slow_impact_is_not_masked_by_the_turning_point_in_the_same_step() -> None:
+@pytest.mark.parametrize("sim", SIMULATORS)
+def test_slow_impact_is_not_masked_by_the_turning_point_in_the_same_step(sim: str) -> None:
     params = emva.params.validate(SLOW_IMPACT)
     # frictionless: the geometric sequence holds to the integration accuracy,
     # relative to the (small) kinetic energy of the late impacts
-    traj = emva.simulate(params, emva.OPEN_LOOP, x_init=params["plant.x_max"], t_end=0.0505,
+    traj = run(sim, params, emva.OPEN_LOOP, x_init=params["plant.x_max"], t_end=0.0505,
                          t_eval=2001, options=ACCURATE)
     impacts = traj.events.of_kind("impact")
     assert len(impacts) == 6  # got 5: the sixth, at t = 0.049938 s, v = -0.0599 m/s, is missed
@@ -99,14 +107,48 @@ def test_grazing_impact_is_found() -> None:
     assert in_stroke(params, traj.x)
 
 
-def test_target_entry_is_not_later_than_a_turning_point_inside_the_target() -> None:
+@pytest.mark.parametrize("sim", SIMULATORS)
+def test_target_entry_is_not_later_than_a_turning_point_inside_the_target(sim: str) -> None:
     params = preset()
     target = emva.TargetRegion.from_params(params, "open")
     law = emva.KeyOnLaw.from_params(params).with_gain(16.8)
-    traj = emva.simulate(params, law, t_end=0.2, target=target)
+    traj = run(sim, params, law, t_end=0.2, target=target)
     turns = traj.events.of_kind("turn")
     inside = target.contains(turns.x, np.zeros(len(turns)))
     assert inside.any()
     t_in = turns.t[inside][0]  # 0.12685 s, x = 6.0513 mm, v = 0: inside Omega_o
     assert traj.entry is not None
     assert traj.entry.t <= t_in  # got 0.13453 s, the next swing
+
+
+@pytest.mark.parametrize("ts", [1e-4, 2e-4])
+def test_grazing_impact_is_found_on_the_bench(ts: float) -> None:
+    # The sampled law K sign(v_hat) with the plain difference v_hat = (x_k - x_k-1) / Ts:
+    # on the bench the impact is still found at x_max and nothing leaves the stroke
+    # (before the shared core: no impact at x_max, a turn 3.47e-8 m beyond it).
+    params = emva.params.validate(GRAZING)
+    law = emva.KeyOnLaw(K=0.0004, kickoff=None, saturate=False)
+    traj = run("bench", params, law, ts=ts, x_init=params["plant.x_min"], t_end=0.05,
+               t_eval=2001, options=TIGHT)
+    impacts = traj.events.of_kind("impact")
+    assert impacts.x[0] == params["plant.x_max"]
+    assert in_stroke(params, traj.events.x)
+    assert in_stroke(params, traj.x)
+
+
+def test_grazing_impact_speed_on_the_bench_is_first_order_in_the_sample_period() -> None:
+    # Expected difference: the sampled force works on a velocity estimate lagging
+    # the true one, so the energy brought in, and the impact speed with it,
+    # differs from the ideal loop's by c Ts + O(Ts^2): halving Ts halves it.
+    params = emva.params.validate(GRAZING)
+    law = emva.KeyOnLaw(K=0.0004, kickoff=None, saturate=False)
+    v_ideal = 2.5e-3  # closed form, test_grazing_impact_is_found
+    diffs = []
+    for ts in (5e-5, 1e-4, 2e-4):
+        traj = run("bench", params, law, ts=ts, x_init=params["plant.x_min"], t_end=0.05,
+                   options=TIGHT)
+        diffs.append(traj.events.of_kind("impact").v[0] - v_ideal)
+    d1, d2, d4 = diffs
+    assert 0.0 < d1 < 0.01 * v_ideal  # 1.5e-6 m/s at Ts = 50 us
+    assert d2 / d1 == pytest.approx(2.0, rel=0.05)
+    assert d4 / d2 == pytest.approx(2.0, rel=0.05)

@@ -3,13 +3,16 @@
 Every run must end with an ``ok`` status, never leave the stroke (samples,
 events, final state) and, without control input, never gain energy: the
 energy at successive turning points and along the samples does not rise.
+Each property holds for both simulators (``SIMULATORS``: the ideal loop and
+the virtual bench with the ideal chain).
 """
 
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from _strategies import initial_state, valid_params
-from _support import energy
+from _support import SIMULATORS, energy, run
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -27,7 +30,7 @@ E_RTOL = 1e-6
 PROPERTY = settings(derandomize=True, database=None)
 
 
-def assert_in_stroke(params: emva.Params, traj: emva.Trajectory) -> None:
+def assert_in_stroke(params: emva.Params, traj) -> None:
     lo, hi = params["plant.x_min"], params["plant.x_max"]
     assert np.all((traj.x >= lo) & (traj.x <= hi)), "a sample left the stroke"
     ev = traj.events
@@ -37,12 +40,14 @@ def assert_in_stroke(params: emva.Params, traj: emva.Trajectory) -> None:
     assert np.all(np.diff(ev.t) >= 0.0), "events out of time order"
 
 
+@pytest.mark.parametrize("sim", SIMULATORS)
 @settings(PROPERTY, max_examples=200)
 @given(data=st.data())
-def test_open_loop_never_gains_energy_nor_leaves_the_stroke(data: st.DataObject) -> None:
+def test_open_loop_never_gains_energy_nor_leaves_the_stroke(sim: str, data: st.DataObject
+                                                             ) -> None:
     params = data.draw(valid_params(), label="params")
     x, v = data.draw(initial_state(params), label="state")
-    traj = emva.simulate(params, emva.OPEN_LOOP, x_init=x, v_init=v, t_end=T_END,
+    traj = run(sim, params, emva.OPEN_LOOP, x_init=x, v_init=v, t_end=T_END,
                          t_eval=N_SAMPLES)
     assert traj.ok, traj.status
     assert traj.t.size == N_SAMPLES
@@ -61,9 +66,10 @@ def test_open_loop_never_gains_energy_nor_leaves_the_stroke(data: st.DataObject)
     assert energy(params, f["x"], f["v"]) <= e_start + scale
 
 
+@pytest.mark.parametrize("sim", SIMULATORS)
 @settings(PROPERTY, max_examples=150)
 @given(data=st.data())
-def test_closed_loop_runs_end_ok_inside_the_stroke(data: st.DataObject) -> None:
+def test_closed_loop_runs_end_ok_inside_the_stroke(sim: str, data: st.DataObject) -> None:
     params = data.draw(valid_params(), label="params")
     x, v = data.draw(initial_state(params), label="state")
     kick = data.draw(st.none() | st.builds(
@@ -71,7 +77,7 @@ def test_closed_loop_runs_end_ok_inside_the_stroke(data: st.DataObject) -> None:
         st.sampled_from(["open", "closed"]), st.sampled_from([1, 2])), label="kickoff")
     law = emva.KeyOnLaw(K=data.draw(st.floats(0.0, 60.0), label="K"), kickoff=kick,
                         saturate=data.draw(st.booleans(), label="saturate"))
-    traj = emva.simulate(params, law, x_init=x, v_init=v, t_end=T_END, t_eval=N_SAMPLES)
+    traj = run(sim, params, law, x_init=x, v_init=v, t_end=T_END, t_eval=N_SAMPLES)
     assert traj.ok, traj.status
     assert_in_stroke(params, traj)
     kinds = set(traj.events.kind)

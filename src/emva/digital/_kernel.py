@@ -628,9 +628,17 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
             if s == 0:
                 f = -P[P_K] * (y[0] - P[P_X0]) + net_force(P, M, y[0], y[2], y[3])
                 s_new = rest_decision(P, f, on_stop)
-                if s_new != 0:
+                if k == k_first + 1:
+                    # the run's first sample decides the initial direction, as the ideal
+                    # plant does at its start: a stick is logged, a departure is not
+                    if s_new == 0:
+                        n_ev = log_event(ev_t, ev_kind, ev_x, ev_v, n_ev, t,
+                                         EV_REST_ON_STOP if on_stop != 0 else EV_STICK, y[0],
+                                         0.0)
+                elif s_new != 0:
                     n_ev = log_event(ev_t, ev_kind, ev_x, ev_v, n_ev, t,
-                                EV_LEAVE_STOP if on_stop != 0 else EV_SLIP, y[0], 0.0)
+                                     EV_LEAVE_STOP if on_stop != 0 else EV_SLIP, y[0], 0.0)
+                if s_new != 0:
                     s = s_new
                     on_stop = 0
             if phase != PH_CATCH:
@@ -666,11 +674,14 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
         rk_stages(P, M, E, y, h, s, mu, ml, ks, ytmp, ynew)
         rhs(P, M, E, ynew, s, mu, ml, ks[6])
         n_rhs += 7
+        # the norm over the integrated components (the ideal actuator's currents are
+        # set at the samples, not integrated)
+        n_int = N_Y if coil else 2
         sq = 0.0
-        for c in range(N_Y):
+        for c in range(n_int):
             sq += dp_err_sq(h, y[c], ynew[c], ks[0, c], ks[2, c], ks[3, c], ks[4, c], ks[5, c],
                             ks[6, c], atol[c], rtol)
-        err = dp_err_norm(sq, N_Y)
+        err = dp_err_norm(sq, n_int)
         if not (err <= 1.0):
             n_rej += 1
             h = step_shrink(h, err)
