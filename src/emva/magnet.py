@@ -21,8 +21,6 @@ from pathlib import Path
 from typing import Protocol
 
 import numpy as np
-from scipy.interpolate import CubicSpline, RectBivariateSpline
-from scipy.optimize import brentq
 
 from .errors import DataFileError
 
@@ -112,6 +110,7 @@ class TabulatedForceMap:
             raise DataFileError(
                 f"{source}: the force decreases with the current somewhere; "
                 f"a force map must be non-decreasing in i at every gap")
+        from scipy.interpolate import RectBivariateSpline  # loaded when a map is used
         self._spline = RectBivariateSpline(self.currents, self.gaps, self.forces, kx=3, ky=3)
 
     @classmethod
@@ -156,6 +155,8 @@ class TabulatedForceMap:
         return np.maximum(out, 0.0)
 
     def current(self, force, g):
+        from scipy.optimize import brentq  # loaded when a map is used
+
         force = np.asarray(force, dtype=float)
         g = np.asarray(g, dtype=float)
         f_b, g_b = np.broadcast_arrays(force, g)
@@ -178,6 +179,7 @@ class TabulatedForceMap:
         g_lo, g_hi = float(min(g_range[0], self.gaps[0])), float(max(g_range[1], self.gaps[-1]))
         n = 512
         g = np.linspace(g_lo, g_hi, n + 1)
+        from scipy.interpolate import CubicSpline  # loaded when a map is used
         spline = CubicSpline(g, self.force(np.full_like(g, i), g))
         coef = spline.c.T.ravel()  # (n, 4), highest power first
         head = [CURVE_SPLINE, 0.0, 0.0, g_lo, (g_hi - g_lo) / n, float(n)]

@@ -8,9 +8,12 @@ Bad input of any kind ends with one line on stderr and exit status 2.
 from __future__ import annotations
 
 import argparse
+import ast
 import importlib
+import importlib.util
 import pkgutil
 import sys
+from pathlib import Path
 
 from ..errors import EmvaInputError
 
@@ -28,8 +31,25 @@ def _command_names() -> list[str]:
     return sorted(m.name for m in pkgutil.iter_modules(__path__) if not m.name.startswith("_"))
 
 
-def build_parser(only: str | None = None) -> argparse.ArgumentParser:
-    """The parser; with ``only``, just that subcommand is imported (fast start)."""
+def _summary(name: str) -> str | None:
+    """The ``help=`` a subcommand module gives its parser, read from its source (no import)."""
+    spec = importlib.util.find_spec(f"{__name__}.{name}")
+    if spec is None or spec.origin is None:
+        return None
+    tree = ast.parse(Path(spec.origin).read_text(encoding="utf-8"))
+    for node in ast.walk(tree):
+        if (isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute)
+                and node.func.attr == "add_parser" and node.args
+                and isinstance(node.args[0], ast.Constant) and node.args[0].value == name):
+            for kw in node.keywords:
+                if kw.arg == "help" and isinstance(kw.value, ast.Constant):
+                    return str(kw.value.value)
+    return None
+
+
+def build_parser(only: str | None = None, *, listing: bool = False) -> argparse.ArgumentParser:
+    """The parser; with ``only``, just that subcommand is imported (fast start); with
+    ``listing``, no subcommand is imported: each is listed with its help line."""
     parser = _Parser(
         prog="emva",
         description="Key-on control of double-magnet electromechanical valve actuators.")
@@ -39,7 +59,10 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     for name in _command_names():
         if only is not None and name != only:
             continue
-        importlib.import_module(f"{__name__}.{name}").register(sub)
+        if listing:
+            sub.add_parser(name, help=_summary(name))
+        else:
+            importlib.import_module(f"{__name__}.{name}").register(sub)
     return parser
 
 
@@ -47,7 +70,11 @@ def main(argv: list[str] | None = None) -> int:
     args_in = sys.argv[1:] if argv is None else list(argv)
     # the first word names the subcommand: import only its module
     first = next((a for a in args_in if not a.startswith("-")), None)
-    parser = build_parser(first if first in _command_names() else None)
+    if first in _command_names():
+        parser = build_parser(first)
+    else:
+        # no subcommand named (--help, --version, a typo): list them without importing any
+        parser = build_parser(listing=True)
     args = parser.parse_args(args_in)
     try:
         code = args.func(args)
