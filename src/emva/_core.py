@@ -15,12 +15,13 @@ for the virtual bench) is a loop over this core. The contract, in numbered rules
    arguments :func:`dp_arg` gives, component by component (reverse
    communication: the core never calls the plant, so every function here is
    inlined into the plant's kernel and Numba's disk cache holds).
-3. **Step control.** :func:`dp_err_sq` per component, :func:`dp_err_norm`
-   over the components; a step is accepted when the norm is at most 1, the
-   next size is :func:`step_grow` (accepted) or :func:`step_shrink`
-   (rejected). :func:`clamp_step` ends a step on the next time event (the
-   plant's: kick-off boundaries, sample instants, drive edges, ``t_end``) and
-   :func:`step_underflow` says when the step size has collapsed.
+3. **Step control.** :func:`dp_err_sq` per integrated component,
+   :func:`dp_err_norm` over them; :func:`step_control` accepts a step when the
+   norm is at most 1 and gives the next size (:func:`step_grow`) or the retry's
+   (:func:`step_shrink`). :func:`clamp_step` ends a step on the next time
+   event (the plant's: kick-off boundaries, sample instants, drive edges,
+   ``t_end``); :func:`step_status` ends the run when the step size has
+   collapsed or the step budget is spent.
 4. **Events.** After an accepted step the plant evaluates its event
    functions at the step end (positive while nothing happens). A sign change
    is located on the dense output (:func:`dp_dense_coef`,
@@ -31,7 +32,7 @@ for the virtual bench) is a loop over this core. The contract, in numbered rules
    :func:`target_near`, is also checked at three interior points). An impact
    whose stop is passed and re-crossed inside one step is bracketed by the
    turning point beyond the stop (:func:`impact_bracket`), so turning points
-   are located first.
+   are located first; :func:`earliest` keeps the first event of the step.
 5. **Redone step.** The step is redone to the event instant so the event
    state has the 5th-order accuracy; for an impact :func:`landing_dt` gives
    the Newton correction of the step size that lands ``x`` on the stop.
@@ -42,7 +43,8 @@ for the virtual bench) is a loop over this core. The contract, in numbered rules
    overflows: a full buffer is the plant's ``ST_MAX_EVENTS``);
    :func:`fill_samples` writes the state columns of the samples of a step
    from its dense output, the plant then writes its own columns (the force
-   first, then any integrated quantity) for the rows it returns.
+   first, then any integrated quantity) for the rows it returns;
+   :func:`write_info` fills the core's info slots at the end.
 
 Adding to a plant: a control law is one function of the plant (its force
 or current request, called where the plant evaluates its right-hand side
@@ -57,7 +59,24 @@ import math
 import numba as nb
 import numpy as np
 
-from ._layout import P_XMAX, P_XMIN, T_RV, T_RX, T_XC
+from ._layout import (
+    I_NEVENTS,
+    I_NOUT,
+    I_NREJECT,
+    I_NRHS,
+    I_NSTEPS,
+    I_T,
+    I_V,
+    I_X,
+    P_XMAX,
+    P_XMIN,
+    ST_MAX_STEPS,
+    ST_RUNNING,
+    ST_UNDERFLOW,
+    T_RV,
+    T_RX,
+    T_XC,
+)
 
 # -- Dormand-Prince 5(4) tableau and dense output (Hairer; as in scipy RK45) -----------
 A21 = 1 / 5
@@ -126,6 +145,25 @@ def step_shrink(h, err):
 
 
 @nb.njit(cache=True, inline="always")
+def step_control(h, err, n_steps, n_rej):
+    """``(h_next, accepted, n_steps, n_rej)``: accepted when the error norm is at most 1;
+    ``h_next`` is the size of the next step (grown) or of the retry (shrunk)."""
+    if err <= 1.0:
+        return step_grow(h, err), True, n_steps + 1, n_rej
+    return step_shrink(h, err), False, n_steps, n_rej + 1
+
+
+@nb.njit(cache=True, inline="always")
+def step_status(t, h, last, n_steps, n_rej, max_steps):
+    """``ST_UNDERFLOW`` or ``ST_MAX_STEPS`` when the next step may not be taken."""
+    if step_underflow(t, h, last):
+        return ST_UNDERFLOW
+    if n_steps + n_rej >= max_steps:
+        return ST_MAX_STEPS
+    return ST_RUNNING
+
+
+@nb.njit(cache=True, inline="always")
 def clamp_step(t, h, h_max, t_next):
     """``(h, last)``: the step bounded by ``h_max`` and ending on the time event ``t_next``."""
     if h > h_max:
@@ -176,6 +214,14 @@ def illinois_update(a, b, fa, fb, keep, c, fc):
     if keep == 1:
         fa *= 0.5
     return a, c, fa, fc, 1
+
+
+@nb.njit(cache=True, inline="always")
+def earliest(best_theta, best, theta, e):
+    """The earliest event of a step so far: ``(theta, e)`` when it precedes ``best``."""
+    if theta < best_theta:
+        return theta, e
+    return best_theta, best
 
 
 @nb.njit(cache=True, inline="always")
@@ -260,3 +306,16 @@ def fill_samples(t_out, out, i_out, t, t_hi, h, y, q, n):
                 out[i_out, c] = y[c]
         i_out += 1
     return i_out
+
+
+@nb.njit(cache=True, inline="always")
+def write_info(info, n_ev, n_steps, n_rej, n_rhs, i_out, t, x, v):
+    """The core's info slots at the end of a run."""
+    info[I_NEVENTS] = n_ev
+    info[I_NSTEPS] = n_steps
+    info[I_NREJECT] = n_rej
+    info[I_NRHS] = n_rhs
+    info[I_NOUT] = i_out
+    info[I_T] = t
+    info[I_X] = x
+    info[I_V] = v

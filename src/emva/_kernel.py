@@ -1,6 +1,9 @@
 """Compiled event-driven simulator of the EMVA closed loop (private).
 
-The contract, in numbered rules (the public wrapper is :mod:`emva.simulate`):
+The ideal plant on the simulator core (:mod:`emva._core`, whose rules hold:
+tableau, step control, event location, the redone step with the landing on
+a stop, the accumulation sum, the buffers). The contract, in numbered rules
+(the public wrapper is :mod:`emva.simulate`):
 
 1. State ``(x, v)``; between events the vector field is smooth because every
    switching quantity is frozen in a discrete state: direction of motion
@@ -41,25 +44,45 @@ import numba as nb
 import numpy as np
 
 from ._core import (
+    A21,
+    A31,
+    A32,
+    A41,
+    A42,
+    A43,
+    A51,
+    A52,
+    A53,
+    A54,
+    A61,
+    A62,
+    A63,
+    A64,
+    A65,
+    B1,
+    B3,
+    B4,
+    B5,
+    B6,
     clamp_step,
     dense_eval,
-    dp_arg,
     dp_dense_coef,
     dp_err_norm,
     dp_err_sq,
+    earliest,
     fill_samples,
     illinois_guess,
     illinois_update,
     impact_bracket,
     landing_dt,
     log_event,
-    step_grow,
-    step_shrink,
-    step_underflow,
+    step_control,
+    step_status,
     stop_gap,
     target_level,
     target_near,
     turn_value,
+    write_info,
     zeno_time,
 )
 from ._curve import curve_eval
@@ -91,16 +114,8 @@ from ._layout import (
     EV_TARGET,
     EV_TURN,
     I_CORE_SIZE,
-    I_NEVENTS,
-    I_NOUT,
-    I_NREJECT,
-    I_NRHS,
-    I_NSTEPS,
-    I_T,
     I_TK,
-    I_V,
     I_VK,
-    I_X,
     I_XK,
     LAW_ENERGY,
     LAW_NONE,
@@ -133,11 +148,9 @@ from ._layout import (
     ST_COMPLETED,
     ST_HELD,
     ST_MAX_EVENTS,
-    ST_MAX_STEPS,
     ST_REST,
     ST_RUNNING,
     ST_TARGET,
-    ST_UNDERFLOW,
     T_ON,
     T_TERMINAL,
 )
@@ -335,34 +348,43 @@ def _event_value(kind, P, C, T, bound, x, v, s, ur):
     return 1.0
 
 
-@nb.njit(cache=True, inline="always")
-def _rhs_v(P, C, bound, catch, phase, t, x, v, s, dz, eside, sat, ur, generic):
-    """Acceleration on the frozen discrete state (the right-hand side of v)."""
-    u = (u_applied(P, C, bound, catch, phase, t, x, v, s, dz, eside, sat)
-         if generic else segment_u(P, bound, x, ur, sat))
-    return accel(P, x, v, s, u)
-
-
 @nb.njit(cache=True)
 def _stages(P, C, bound, catch, phase, t, x, v, s, dz, eside, sat, ur, generic, kx1, kv1, h):
-    """Stages 2-6 of a Dormand-Prince step of size h and its 5th-order result."""
-    xs = dp_arg(1, x, h, kx1, 0.0, 0.0, 0.0, 0.0, 0.0)
-    kx2 = dp_arg(1, v, h, kv1, 0.0, 0.0, 0.0, 0.0, 0.0)
-    kv2 = _rhs_v(P, C, bound, catch, phase, t, xs, kx2, s, dz, eside, sat, ur, generic)
-    xs = dp_arg(2, x, h, kx1, kx2, 0.0, 0.0, 0.0, 0.0)
-    kx3 = dp_arg(2, v, h, kv1, kv2, 0.0, 0.0, 0.0, 0.0)
-    kv3 = _rhs_v(P, C, bound, catch, phase, t, xs, kx3, s, dz, eside, sat, ur, generic)
-    xs = dp_arg(3, x, h, kx1, kx2, kx3, 0.0, 0.0, 0.0)
-    kx4 = dp_arg(3, v, h, kv1, kv2, kv3, 0.0, 0.0, 0.0)
-    kv4 = _rhs_v(P, C, bound, catch, phase, t, xs, kx4, s, dz, eside, sat, ur, generic)
-    xs = dp_arg(4, x, h, kx1, kx2, kx3, kx4, 0.0, 0.0)
-    kx5 = dp_arg(4, v, h, kv1, kv2, kv3, kv4, 0.0, 0.0)
-    kv5 = _rhs_v(P, C, bound, catch, phase, t, xs, kx5, s, dz, eside, sat, ur, generic)
-    xs = dp_arg(5, x, h, kx1, kx2, kx3, kx4, kx5, 0.0)
-    kx6 = dp_arg(5, v, h, kv1, kv2, kv3, kv4, kv5, 0.0)
-    kv6 = _rhs_v(P, C, bound, catch, phase, t, xs, kx6, s, dz, eside, sat, ur, generic)
-    x_new = dp_arg(6, x, h, kx1, kx2, kx3, kx4, kx5, kx6)
-    v_new = dp_arg(6, v, h, kv1, kv2, kv3, kv4, kv5, kv6)
+    """Stages 2-6 of a Dormand-Prince step of size h and its 5th-order result: the core's
+    tableau written out for the two components (the hot path: a generic stage helper
+    costs this plant 2.5x in run time)."""
+    xs = x + h * A21 * kx1
+    vs_ = v + h * A21 * kv1
+    u = (u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
+         if generic else segment_u(P, bound, xs, ur, sat))
+    kx2 = vs_
+    kv2 = accel(P, xs, vs_, s, u)
+    xs = x + h * (A31 * kx1 + A32 * kx2)
+    vs_ = v + h * (A31 * kv1 + A32 * kv2)
+    u = (u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
+         if generic else segment_u(P, bound, xs, ur, sat))
+    kx3 = vs_
+    kv3 = accel(P, xs, vs_, s, u)
+    xs = x + h * (A41 * kx1 + A42 * kx2 + A43 * kx3)
+    vs_ = v + h * (A41 * kv1 + A42 * kv2 + A43 * kv3)
+    u = (u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
+         if generic else segment_u(P, bound, xs, ur, sat))
+    kx4 = vs_
+    kv4 = accel(P, xs, vs_, s, u)
+    xs = x + h * (A51 * kx1 + A52 * kx2 + A53 * kx3 + A54 * kx4)
+    vs_ = v + h * (A51 * kv1 + A52 * kv2 + A53 * kv3 + A54 * kv4)
+    u = (u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
+         if generic else segment_u(P, bound, xs, ur, sat))
+    kx5 = vs_
+    kv5 = accel(P, xs, vs_, s, u)
+    xs = x + h * (A61 * kx1 + A62 * kx2 + A63 * kx3 + A64 * kx4 + A65 * kx5)
+    vs_ = v + h * (A61 * kv1 + A62 * kv2 + A63 * kv3 + A64 * kv4 + A65 * kv5)
+    u = (u_applied(P, C, bound, catch, phase, t, xs, vs_, s, dz, eside, sat)
+         if generic else segment_u(P, bound, xs, ur, sat))
+    kx6 = vs_
+    kv6 = accel(P, xs, vs_, s, u)
+    x_new = x + h * (B1 * kx1 + B3 * kx3 + B4 * kx4 + B5 * kx5 + B6 * kx6)
+    v_new = v + h * (B1 * kv1 + B3 * kv3 + B4 * kv4 + B5 * kv5 + B6 * kv6)
     return kx3, kx4, kx5, kx6, kv3, kv4, kv5, kv6, x_new, v_new
 
 
@@ -508,33 +530,32 @@ def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out, 
 
         # ---- one Dormand-Prince step on the frozen discrete state ----------
         h, last = clamp_step(t, h, h_max, t_next)
-        if step_underflow(t, h, last):
-            status = ST_UNDERFLOW
-            break
-        if n_steps + n_rej >= max_steps:
-            status = ST_MAX_STEPS
+        status = step_status(t, h, last, n_steps, n_rej, max_steps)
+        if status != ST_RUNNING:
             break
 
         generic = phase == PH_CATCH or (law == LAW_ENERGY and eside == 0)
         if not have_k1:  # first stage, unless reused (FSAL, or after a rejection)
             kx1 = v
-            kv1 = _rhs_v(P, C, bound, catch, phase, t, x, v, s, dz, eside, sat, ur, generic)
+            u1 = (u_applied(P, C, bound, catch, phase, t, x, v, s, dz, eside, sat)
+                  if generic else segment_u(P, bound, x, ur, sat))
+            kv1 = accel(P, x, v, s, u1)
             n_rhs += 1
             have_k1 = True
         kx3, kx4, kx5, kx6, kv3, kv4, kv5, kv6, x_new, v_new = _stages(
             P, C, bound, catch, phase, t, x, v, s, dz, eside, sat, ur, generic, kx1, kv1, h)
         kx7 = v_new
-        kv7 = _rhs_v(P, C, bound, catch, phase, t, x_new, v_new, s, dz, eside, sat, ur, generic)
+        u7 = (u_applied(P, C, bound, catch, phase, t, x_new, v_new, s, dz, eside, sat)
+              if generic else segment_u(P, bound, x_new, ur, sat))
+        kv7 = accel(P, x_new, v_new, s, u7)
         n_rhs += 6
         err = dp_err_norm(dp_err_sq(h, x, x_new, kx1, kx3, kx4, kx5, kx6, kx7, atol_x, rtol)
                           + dp_err_sq(h, v, v_new, kv1, kv3, kv4, kv5, kv6, kv7, atol_v, rtol),
                           2)
-        if not (err <= 1.0):
-            n_rej += 1
-            h = step_shrink(h, err)
+        h_next, accepted, n_steps, n_rej = step_control(h, err, n_steps, n_rej)
+        if not accepted:
+            h = h_next
             continue
-        n_steps += 1
-        h_next = step_grow(h, err)
 
         # ---- events on [t, t + h] ----------------------------------------------
         active[:] = False
@@ -634,9 +655,7 @@ def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out, 
                 it += 1
             if kind == EV_TURN:
                 theta_turn = b_th
-            if b_th < best_theta:
-                best_theta = b_th
-                best = e
+            best_theta, best = earliest(best_theta, best, b_th, e)
 
         if best < 0:
             # no event: fill outputs, accept the step
@@ -800,12 +819,5 @@ def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out, 
     i_out = fill_samples(t_out, out, i_out, t, t + 1e-15, 0.0, ybuf, q, 2)
     for i in range(i0, i_out):
         out[i, OUT_U] = 0.0
-    info[I_NEVENTS] = n_ev
-    info[I_NSTEPS] = n_steps
-    info[I_NREJECT] = n_rej
-    info[I_NRHS] = n_rhs
-    info[I_T] = t
-    info[I_X] = x
-    info[I_V] = v
-    info[I_NOUT] = i_out
+    write_info(info, n_ev, n_steps, n_rej, n_rhs, i_out, t, x, v)
     return status

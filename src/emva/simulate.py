@@ -108,8 +108,28 @@ class Plant:
         return -curve(x).reshape(x.shape), curve(self.params["plant.xM"] - x).reshape(x.shape)
 
 
+class RunResult:
+    """What every simulator's result offers beyond its fields (``status``, ``params``,
+    ``x`` and the plant it ran on)."""
+
+    status: str
+    params: Params
+    x: np.ndarray
+    _plant: Plant | None
+
+    @property
+    def ok(self) -> bool:
+        """Ended as the physics ends: not at a step, event or step-size limit."""
+        return self.status in ("completed", "rest", "held", "target")
+
+    def force_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(lower, upper)`` bounds of the net force along the samples."""
+        plant = self._plant or Plant.from_params(self.params)
+        return plant.force_bounds(self.x)
+
+
 @dataclass(frozen=True)
-class Trajectory:
+class Trajectory(RunResult):
     """Result of :func:`simulate`.
 
     ``t, x, v, u`` are the requested samples (``u`` the applied net force);
@@ -133,14 +153,6 @@ class Trajectory:
     target: TargetRegion | None = None
     catch: Catch | None = None
     _plant: Plant | None = field(default=None, repr=False, compare=False)
-
-    @property
-    def ok(self) -> bool:
-        return self.status in ("completed", "rest", "held", "target")
-
-    def force_bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        plant = self._plant or Plant.from_params(self.params)
-        return plant.force_bounds(self.x)
 
     def to_dict(self, events: bool = True) -> dict:
         out = {"status": self.status, "final": self.final, "stats": self.stats}

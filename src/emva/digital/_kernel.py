@@ -57,98 +57,10 @@ import math
 import numba as nb
 import numpy as np
 
-from .._core import (
-    clamp_step,
-    dense_eval,
-    dp_arg,
-    dp_dense_coef,
-    dp_err_norm,
-    dp_err_sq,
-    fill_samples,
-    illinois_guess,
-    illinois_update,
-    impact_bracket,
-    landing_dt,
-    log_event,
-    step_grow,
-    step_shrink,
-    step_underflow,
-    stop_gap,
-    target_level,
-    target_near,
-    turn_value,
-    zeno_time,
-)
+from .. import _core as core
+from .. import _layout as L
 from .._curve import curve_eval
 from .._kernel import friction_moving
-from .._layout import (
-    C_CATCH,
-    C_CATCH_DIR,
-    C_CORE_SIZE,
-    C_EPS,
-    C_ESTAR,
-    C_K,
-    C_KICK_DIR,
-    C_KICK_F,
-    C_KICK_N,
-    C_KICK_T,
-    C_LAW,
-    EV_CATCH_START,
-    EV_IMPACT,
-    EV_KICK_END,
-    EV_LEAVE_STOP,
-    EV_REST_ON_STOP,
-    EV_SLIP,
-    EV_START,
-    EV_STICK,
-    EV_TARGET,
-    EV_TURN,
-    I_CORE_SIZE,
-    I_NEVENTS,
-    I_NOUT,
-    I_NREJECT,
-    I_NRHS,
-    I_NSTEPS,
-    I_T,
-    I_TK,
-    I_V,
-    I_VK,
-    I_X,
-    I_XK,
-    LAW_ENERGY,
-    LAW_NONE,
-    O_ATOL_I,
-    O_ATOL_V,
-    O_ATOL_X,
-    O_EVENT_TOL,
-    O_HMAX,
-    O_MAX_STEPS,
-    O_RTOL,
-    O_STOP_WHEN_HELD,
-    O_ZENO_V,
-    OUT_X,
-    P_FS,
-    P_K,
-    P_M,
-    P_R,
-    P_X0,
-    P_XM,
-    P_XMAX,
-    P_XMIN,
-    PH_CATCH,
-    PH_KEYON,
-    PH_KICK,
-    ST_COMPLETED,
-    ST_HELD,
-    ST_MAX_EVENTS,
-    ST_MAX_STEPS,
-    ST_REST,
-    ST_RUNNING,
-    ST_TARGET,
-    ST_UNDERFLOW,
-    T_ON,
-    T_TERMINAL,
-)
 
 # -- slots of this plant (the core's first: emva._core, rule 1) ------------------------
 # coil / actuator
@@ -161,8 +73,8 @@ S_TS, S_WC, S_SIGMA, S_Q, S_RANGE, S_OFFSET = range(6)
 S_SIZE = 6
 
 # controller: the catch current and the detection ellipse after the core's slots
-C_CATCH_I, C_DET_XC, C_DET_RX, C_DET_RV = range(C_CORE_SIZE, C_CORE_SIZE + 4)
-C_SIZE = C_CORE_SIZE + 4
+C_CATCH_I, C_DET_XC, C_DET_RX, C_DET_RV = range(L.C_CORE_SIZE, L.C_CORE_SIZE + 4)
+C_SIZE = L.C_CORE_SIZE + 4
 
 # state carried between calls
 (X_T, X_X, X_V, X_IU, X_IL, X_Z, X_S, X_ONSTOP, X_MU, X_ML, X_IREF_U, X_IREF_L, X_PHASE,
@@ -171,8 +83,8 @@ X_SIZE = 21
 
 # info beyond the core's
 (I_NREC, I_NSWITCH, I_TDET, I_XDET, I_VDET, I_IU_MAX, I_IL_MAX, I_TSEAT, I_VSEAT, I_THELD,
- I_NSAMPLES) = range(I_CORE_SIZE, I_CORE_SIZE + 11)
-I_SIZE = I_CORE_SIZE + 11
+ I_NSAMPLES) = range(L.I_CORE_SIZE, L.I_CORE_SIZE + 11)
+I_SIZE = L.I_CORE_SIZE + 11
 
 # sample record columns
 R_T, R_XHAT, R_VHAT, R_UREQ, R_IREF_U, R_IREF_L = range(6)
@@ -284,7 +196,7 @@ def current_for(M, f, g):
 @nb.njit(cache=True, inline="always")
 def net_force(P, M, x, iu, il):
     """u = F(i_l, xM - x) - F(i_u, x): positive opens."""
-    return force_ig(M, il, P[P_XM] - x) - force_ig(M, iu, x)
+    return force_ig(M, il, P[L.P_XM] - x) - force_ig(M, iu, x)
 
 
 # -- coils -----------------------------------------------------------------------------
@@ -354,11 +266,11 @@ def hyst_next(mode, i, iref, h, h2):
 def rhs(P, M, E, y, s, mu, ml, out):
     x = y[0]
     v = y[1]
-    gl = P[P_XM] - x
+    gl = P[L.P_XM] - x
     if s != 0:
         u = force_ig(M, y[3], gl) - force_ig(M, y[2], x)
         out[0] = v
-        out[1] = (-P[P_K] * (x - P[P_X0]) - friction_moving(P, s, v) + u) / P[P_M]
+        out[1] = (-P[L.P_K] * (x - P[L.P_X0]) - friction_moving(P, s, v) + u) / P[L.P_M]
     else:
         out[0] = 0.0
         out[1] = 0.0
@@ -374,7 +286,7 @@ def rhs(P, M, E, y, s, mu, ml, out):
 @nb.njit(cache=True, inline="always")
 def rest_decision(P, f, on_stop):
     """Filippov at v = 0 with a direction-independent force: +1, -1 or 0."""
-    fs = P[P_FS]
+    fs = P[L.P_FS]
     if f > fs and on_stop != 1:
         return 1
     if f < -fs and on_stop != -1:
@@ -384,7 +296,7 @@ def rest_decision(P, f, on_stop):
 
 @nb.njit(cache=True, inline="always")
 def slip_value(P, f, on_stop):
-    fs = P[P_FS]
+    fs = P[L.P_FS]
     if on_stop == 1:
         return f + fs
     if on_stop == -1:
@@ -398,16 +310,18 @@ def rk_stages(P, M, E, y, h, s, mu, ml, ks, ytmp, ynew):
     """Stages 2-6 of Dormand-Prince (ks[0] = f(y) on entry); ynew = the 5th-order result."""
     for st in range(1, 6):
         for c in range(N_Y):
-            ytmp[c] = dp_arg(st, y[c], h, ks[0, c], ks[1, c], ks[2, c], ks[3, c], ks[4, c], 0.0)
+            ytmp[c] = core.dp_arg(st, y[c], h, ks[0, c], ks[1, c], ks[2, c], ks[3, c], ks[4, c],
+                                  0.0)
         rhs(P, M, E, ytmp, s, mu, ml, ks[st])
     for c in range(N_Y):
-        ynew[c] = dp_arg(6, y[c], h, ks[0, c], ks[1, c], ks[2, c], ks[3, c], ks[4, c], ks[5, c])
+        ynew[c] = core.dp_arg(6, y[c], h, ks[0, c], ks[1, c], ks[2, c], ks[3, c], ks[4, c],
+                              ks[5, c])
 
 
 @nb.njit(cache=True, inline="always")
 def dense_at(y, h, q, theta, out):
     for c in range(N_Y):
-        out[c] = dense_eval(y[c], h, q, c, theta)
+        out[c] = core.dense_eval(y[c], h, q, c, theta)
 
 
 @nb.njit(cache=True)
@@ -442,13 +356,13 @@ def sensor_hold(z, x, dt, wc):
 @nb.njit(cache=True, inline="always")
 def event_value(kind, P, M, E, T, y, s, on_stop, mu, ml, iref_u, iref_l):
     if kind == _EV_TURN:
-        return turn_value(s, y[1])
+        return core.turn_value(s, y[1])
     if kind == _EV_IMPACT:
-        return stop_gap(P, s, y[0])
+        return core.stop_gap(P, s, y[0])
     if kind == _EV_TARGET:
-        return target_level(T, y[0], y[1])
+        return core.target_level(T, y[0], y[1])
     if kind == _EV_SLIP:
-        f = -P[P_K] * (y[0] - P[P_X0]) + net_force(P, M, y[0], y[2], y[3])
+        f = -P[L.P_K] * (y[0] - P[L.P_X0]) + net_force(P, M, y[0], y[2], y[3])
         return slip_value(P, f, on_stop)
     if kind == _EV_HYST_U:
         return hyst_value(mu, y[2], iref_u, E[E_H], E[E_H2])
@@ -481,13 +395,13 @@ def measure(P, S, z, noise_k):
 
 @nb.njit(cache=True)
 def law_force(P, C, xhat, vhat):
-    law = int(C[C_LAW])
-    if law == LAW_NONE or abs(vhat) <= C[C_EPS]:
+    law = int(C[L.C_LAW])
+    if law == L.LAW_NONE or abs(vhat) <= C[L.C_EPS]:
         return 0.0
-    u = C[C_K] if vhat > 0.0 else -C[C_K]
-    if law == LAW_ENERGY:
-        d = xhat - P[P_X0]
-        if 0.5 * P[P_M] * vhat * vhat + 0.5 * P[P_K] * d * d > C[C_ESTAR]:
+    u = C[L.C_K] if vhat > 0.0 else -C[L.C_K]
+    if law == L.LAW_ENERGY:
+        d = xhat - P[L.P_X0]
+        if 0.5 * P[L.P_M] * vhat * vhat + 0.5 * P[L.P_K] * d * d > C[L.C_ESTAR]:
             u = -u
     return u
 
@@ -496,9 +410,9 @@ def law_force(P, C, xhat, vhat):
 def _fill_outputs(P, M, y, h, q, t, t_hi, t_out, out, i_out):
     """Samples of the step [t, t + h] up to t_hi (h = 0: the state held); returns the next row."""
     i0 = i_out
-    i_out = fill_samples(t_out, out, i_out, t, t_hi, h, y, q, N_Y)
+    i_out = core.fill_samples(t_out, out, i_out, t, t_hi, h, y, q, N_Y)
     for i in range(i0, i_out):
-        out[i, OUT_U] = net_force(P, M, out[i, OUT_X], out[i, OUT_IU], out[i, OUT_IL])
+        out[i, OUT_U] = net_force(P, M, out[i, L.OUT_X], out[i, OUT_IU], out[i, OUT_IL])
     return i_out
 
 
@@ -506,20 +420,20 @@ def _fill_outputs(P, M, y, h, q, t, t_hi, t_out, out, i_out):
 @nb.njit(cache=True)
 def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, rec,
                    ev_t, ev_kind, ev_x, ev_v, info):
-    rtol = O[O_RTOL]
-    h_max = O[O_HMAX]
-    max_steps = int(O[O_MAX_STEPS])
-    etol = O[O_EVENT_TOL]
-    zeno_v = O[O_ZENO_V]
-    stop_when_held = O[O_STOP_WHEN_HELD] != 0.0
+    rtol = O[L.O_RTOL]
+    h_max = O[L.O_HMAX]
+    max_steps = int(O[L.O_MAX_STEPS])
+    etol = O[L.O_EVENT_TOL]
+    zeno_v = O[L.O_ZENO_V]
+    stop_when_held = O[L.O_STOP_WHEN_HELD] != 0.0
     coil = E[E_ACT] == ACT_COIL
     hb = E[E_H]
     hb2 = E[E_H2]
     ts = S[S_TS]
     wc = S[S_WC]
-    x_min = P[P_XMIN]
-    x_max = P[P_XMAX]
-    atol = np.array([O[O_ATOL_X], O[O_ATOL_V], O[O_ATOL_I], O[O_ATOL_I]])
+    x_min = P[L.P_XMIN]
+    x_max = P[L.P_XMAX]
+    atol = np.array([O[L.O_ATOL_X], O[L.O_ATOL_V], O[L.O_ATOL_I], O[L.O_ATOL_I]])
 
     y = np.array([X[X_X], X[X_V], X[X_IU], X[X_IL]])
     t = X[X_T]
@@ -540,7 +454,7 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
     u_req = X[X_UREQ]
     xhat = X[X_XHAT]
     vhat = X[X_VHAT]
-    kick_end = C[C_KICK_T] * C[C_KICK_N]
+    kick_end = C[L.C_KICK_T] * C[L.C_KICK_N]
 
     ks = np.zeros((7, 4))
     q = np.zeros((4, 4))
@@ -558,11 +472,11 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
     n_rec = 0
     iu_max = info[I_IU_MAX]
     il_max = info[I_IL_MAX]
-    status = ST_RUNNING
+    status = L.ST_RUNNING
     t_marginal = -np.inf
-    n_ev = log_event(ev_t, ev_kind, ev_x, ev_v, n_ev, t, EV_START, y[0], y[1])
+    n_ev = core.log_event(ev_t, ev_kind, ev_x, ev_v, n_ev, t, L.EV_START, y[0], y[1])
 
-    while status == ST_RUNNING:
+    while status == L.ST_RUNNING:
         t_sample = t0 + k * ts
         # ---- the controller runs at a sample instant (rule 4) -------------------------
         if t >= t_sample:
@@ -571,44 +485,44 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
             xhat = measure(P, S, z, nk)
             vhat = iir_step(B, A, W, xhat)
             k += 1
-            if phase == PH_KICK and t - kick_t0 >= kick_end - 1e-15:
-                phase = PH_KEYON
-                n_ev = log_event(ev_t, ev_kind, ev_x, ev_v, n_ev, t, EV_KICK_END, y[0], y[1])
-            if phase == PH_KEYON and C[C_CATCH] != 0.0:
+            if phase == L.PH_KICK and t - kick_t0 >= kick_end - 1e-15:
+                phase = L.PH_KEYON
+                n_ev = core.log_event(ev_t, ev_kind, ev_x, ev_v, n_ev, t, L.EV_KICK_END, y[0], y[1])
+            if phase == L.PH_KEYON and C[L.C_CATCH] != 0.0:
                 a_ = (xhat - C[C_DET_XC]) / C[C_DET_RX]
                 b_ = vhat / C[C_DET_RV]
                 if a_ * a_ + b_ * b_ <= 1.0:
-                    phase = PH_CATCH
+                    phase = L.PH_CATCH
                     info[I_TDET] = t
                     info[I_XDET] = xhat
                     info[I_VDET] = vhat
-                    n_ev = log_event(ev_t, ev_kind, ev_x, ev_v, n_ev, t, EV_CATCH_START, y[0],
-                                y[1])
+                    n_ev = core.log_event(ev_t, ev_kind, ev_x, ev_v, n_ev, t, L.EV_CATCH_START,
+                                          y[0], y[1])
             xg = xhat
             if xg < x_min:
                 xg = x_min
             elif xg > x_max:
                 xg = x_max
-            if phase == PH_CATCH:
+            if phase == L.PH_CATCH:
                 u_req = 0.0
                 ic = C[C_CATCH_I] if C[C_CATCH_I] < E[E_IREF_MAX] else E[E_IREF_MAX]
-                if C[C_CATCH_DIR] > 0.0:
+                if C[L.C_CATCH_DIR] > 0.0:
                     iref_l = ic
                     iref_u = 0.0
                 else:
                     iref_u = ic
                     iref_l = 0.0
             else:
-                if phase == PH_KICK:
-                    u_req = C[C_KICK_DIR] * C[C_KICK_F]
-                    if t - kick_t0 >= C[C_KICK_T] - 1e-15:
+                if phase == L.PH_KICK:
+                    u_req = C[L.C_KICK_DIR] * C[L.C_KICK_F]
+                    if t - kick_t0 >= C[L.C_KICK_T] - 1e-15:
                         u_req = -u_req
                 else:
                     u_req = law_force(P, C, xhat, vhat)
                 iref_u = 0.0
                 iref_l = 0.0
                 if u_req > 0.0:
-                    iref_l = min(current_for(M, u_req, P[P_XM] - xg), E[E_IREF_MAX])
+                    iref_l = min(current_for(M, u_req, P[L.P_XM] - xg), E[E_IREF_MAX])
                 elif u_req < 0.0:
                     iref_u = min(current_for(M, -u_req, xg), E[E_IREF_MAX])
             if n_rec < rec.shape[0]:
@@ -626,22 +540,22 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
                 y[2] = iref_u
                 y[3] = iref_l
             if s == 0:
-                f = -P[P_K] * (y[0] - P[P_X0]) + net_force(P, M, y[0], y[2], y[3])
+                f = -P[L.P_K] * (y[0] - P[L.P_X0]) + net_force(P, M, y[0], y[2], y[3])
                 s_new = rest_decision(P, f, on_stop)
                 if k == k_first + 1:
                     # the run's first sample decides the initial direction, as the ideal
                     # plant does at its start: a stick is logged, a departure is not
                     if s_new == 0:
-                        n_ev = log_event(ev_t, ev_kind, ev_x, ev_v, n_ev, t,
-                                         EV_REST_ON_STOP if on_stop != 0 else EV_STICK, y[0],
+                        n_ev = core.log_event(ev_t, ev_kind, ev_x, ev_v, n_ev, t,
+                                         L.EV_REST_ON_STOP if on_stop != 0 else L.EV_STICK, y[0],
                                          0.0)
                 elif s_new != 0:
-                    n_ev = log_event(ev_t, ev_kind, ev_x, ev_v, n_ev, t,
-                                     EV_LEAVE_STOP if on_stop != 0 else EV_SLIP, y[0], 0.0)
+                    n_ev = core.log_event(ev_t, ev_kind, ev_x, ev_v, n_ev, t,
+                                     L.EV_LEAVE_STOP if on_stop != 0 else L.EV_SLIP, y[0], 0.0)
                 if s_new != 0:
                     s = s_new
                     on_stop = 0
-            if phase != PH_CATCH:
+            if phase != L.PH_CATCH:
                 if y[2] > iu_max:
                     iu_max = y[2]
                 if y[3] > il_max:
@@ -650,7 +564,7 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
 
         t_next = t_sample if t_sample < t_end else t_end
         if t >= t_end:
-            status = ST_COMPLETED if s != 0 else (ST_HELD if on_stop != 0 else ST_REST)
+            status = L.ST_COMPLETED if s != 0 else (L.ST_HELD if on_stop != 0 else L.ST_REST)
             break
 
         # ---- nothing moves before the next time event --------------------------------------
@@ -663,12 +577,9 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
             continue
 
         # ---- one Dormand-Prince step on the frozen discrete state --------------------------
-        h, last = clamp_step(t, h, h_max, t_next)
-        if step_underflow(t, h, last):
-            status = ST_UNDERFLOW
-            break
-        if n_steps + n_rej >= max_steps:
-            status = ST_MAX_STEPS
+        h, last = core.clamp_step(t, h, h_max, t_next)
+        status = core.step_status(t, h, last, n_steps, n_rej, max_steps)
+        if status != L.ST_RUNNING:
             break
         rhs(P, M, E, y, s, mu, ml, ks[0])
         rk_stages(P, M, E, y, h, s, mu, ml, ks, ytmp, ynew)
@@ -679,18 +590,16 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
         n_int = N_Y if coil else 2
         sq = 0.0
         for c in range(n_int):
-            sq += dp_err_sq(h, y[c], ynew[c], ks[0, c], ks[2, c], ks[3, c], ks[4, c], ks[5, c],
+            sq += core.dp_err_sq(h, y[c], ynew[c], ks[0, c], ks[2, c], ks[3, c], ks[4, c], ks[5, c],
                             ks[6, c], atol[c], rtol)
-        err = dp_err_norm(sq, n_int)
-        if not (err <= 1.0):
-            n_rej += 1
-            h = step_shrink(h, err)
+        err = core.dp_err_norm(sq, n_int)
+        h_next, accepted, n_steps, n_rej = core.step_control(h, err, n_steps, n_rej)
+        if not accepted:
+            h = h_next
             continue
-        n_steps += 1
-        h_next = step_grow(h, err)
         for c in range(N_Y):
             for jj in range(4):
-                q[c, jj] = dp_dense_coef(jj, ks[0, c], ks[2, c], ks[3, c], ks[4, c], ks[5, c],
+                q[c, jj] = core.dp_dense_coef(jj, ks[0, c], ks[2, c], ks[3, c], ks[4, c], ks[5, c],
                                          ks[6, c])
 
         # ---- events on [t, t + h] ----------------------------------------------------------
@@ -700,7 +609,7 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
             active[_EV_IMPACT] = True
         else:
             active[_EV_SLIP] = True
-        if T[T_ON] != 0.0 and not entered:
+        if T[L.T_ON] != 0.0 and not entered:
             active[_EV_TARGET] = True
         if coil:
             active[_EV_HYST_U] = True
@@ -720,8 +629,9 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
                 hi = 1.0
             elif e == _EV_IMPACT and theta_turn > 0.0:
                 # past the stop and back within the step (core rule 4)
-                hi = impact_bracket(P, s, dense_eval(y[0], h, q, 0, theta_turn), theta_turn)
-            elif e == _EV_TARGET and target_near(T, y[0], ynew[0], y[1], ynew[1], h):
+                x_turn = core.dense_eval(y[0], h, q, 0, theta_turn)
+                hi = core.impact_bracket(P, s, x_turn, theta_turn)
+            elif e == _EV_TARGET and core.target_near(T, y[0], ynew[0], y[1], ynew[1], h):
                 for qq in range(1, 4):
                     dense_at(y, h, q, 0.25 * qq, ytmp)
                     if event_value(e, P, M, E, T, ytmp, s, on_stop, mu, ml, iref_u,
@@ -754,15 +664,13 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
             for _it in range(200):
                 if (b_th - a_th) * h <= etol:
                     break
-                c_th = illinois_guess(a_th, b_th, fa, fb)
+                c_th = core.illinois_guess(a_th, b_th, fa, fb)
                 dense_at(y, h, q, c_th, ytmp)
                 fc = event_value(e, P, M, E, T, ytmp, s, on_stop, mu, ml, iref_u, iref_l)
-                a_th, b_th, fa, fb, keep = illinois_update(a_th, b_th, fa, fb, keep, c_th, fc)
+                a_th, b_th, fa, fb, keep = core.illinois_update(a_th, b_th, fa, fb, keep, c_th, fc)
             if e == _EV_TURN:
                 theta_turn = b_th
-            if b_th < best_theta:
-                best_theta = b_th
-                best = e
+            best_theta, best = core.earliest(best_theta, best, b_th, e)
 
         if best < 0:
             t_new = t_next if last else t + h
@@ -772,7 +680,7 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
             for c in range(N_Y):
                 y[c] = ynew[c]
             h = h_next
-            if phase != PH_CATCH:
+            if phase != L.PH_CATCH:
                 if y[2] > iu_max:
                     iu_max = y[2]
                 if y[3] > il_max:
@@ -786,7 +694,8 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
             for _newton in range(3):
                 rk_stages(P, M, E, y, h_ev, s, mu, ml, ks, ytmp, yev)
                 n_rhs += 5
-                dt_fix = landing_dt(P, s, yev[0], yev[1], h_ev, h) if best == _EV_IMPACT else 0.0
+                dt_fix = (core.landing_dt(P, s, yev[0], yev[1], h_ev, h)
+                          if best == _EV_IMPACT else 0.0)
                 if dt_fix == 0.0:
                     break
                 h_ev += dt_fix
@@ -801,7 +710,7 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
         for c in range(N_Y):
             y[c] = yev[c]
         h = max(h_next, 1e-9) if h_ev > 0.0 else h
-        if phase != PH_CATCH:
+        if phase != L.PH_CATCH:
             if y[2] > iu_max:
                 iu_max = y[2]
             if y[3] > il_max:
@@ -814,27 +723,27 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
                 s_new = 0
                 t_marginal = t
             else:
-                f = -P[P_K] * (y[0] - P[P_X0]) + net_force(P, M, y[0], y[2], y[3])
+                f = -P[L.P_K] * (y[0] - P[L.P_X0]) + net_force(P, M, y[0], y[2], y[3])
                 s_new = rest_decision(P, f, 0)
-            n_ev = log_event(ev_t, ev_kind, ev_x, ev_v, n_ev, t,
-                             EV_TURN if s_new != 0 else EV_STICK, y[0], 0.0)
+            n_ev = core.log_event(ev_t, ev_kind, ev_x, ev_v, n_ev, t,
+                             L.EV_TURN if s_new != 0 else L.EV_STICK, y[0], 0.0)
             s = s_new
         elif best == _EV_IMPACT:
             stop = s
             y[0] = x_max if s > 0 else x_min
             v_in = y[1]
-            y[1] = -P[P_R] * v_in
-            n_ev = log_event(ev_t, ev_kind, ev_x, ev_v, n_ev, t, EV_IMPACT, y[0], v_in)
-            if phase == PH_CATCH and math.isnan(info[I_TSEAT]) and stop == C[C_CATCH_DIR]:
+            y[1] = -P[L.P_R] * v_in
+            n_ev = core.log_event(ev_t, ev_kind, ev_x, ev_v, n_ev, t, L.EV_IMPACT, y[0], v_in)
+            if phase == L.PH_CATCH and math.isnan(info[I_TSEAT]) and stop == C[L.C_CATCH_DIR]:
                 info[I_TSEAT] = t
                 info[I_VSEAT] = v_in
-            f = -P[P_K] * (y[0] - P[P_X0]) + net_force(P, M, y[0], y[2], y[3])
+            f = -P[L.P_K] * (y[0] - P[L.P_X0]) + net_force(P, M, y[0], y[2], y[3])
             away = rest_decision(P, f, stop)
             if (abs(y[1]) < zeno_v and away == 0) or y[1] == 0.0:
                 if away == 0:
                     # sum the remaining impacts (core rule 6), up to the next sample
                     # instant, where the controller may change the force
-                    dt_z = min(zeno_time(y[1], abs(f) / P[P_M], P[P_R]), t_next - t)
+                    dt_z = min(core.zeno_time(y[1], abs(f) / P[L.P_M], P[L.P_R]), t_next - t)
                     y[1] = 0.0
                     s = 0
                     on_stop = stop
@@ -843,26 +752,27 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
                         z = sensor_hold(z, y[0], dt_z, wc)
                         if coil:
                             y[2] = coil_relax(E, mu, y[2], y[0], dt_z)
-                            y[3] = coil_relax(E, ml, y[3], P[P_XM] - y[0], dt_z)
+                            y[3] = coil_relax(E, ml, y[3], P[L.P_XM] - y[0], dt_z)
                         t += dt_z
-                    n_ev = log_event(ev_t, ev_kind, ev_x, ev_v, n_ev, t, EV_REST_ON_STOP, y[0], 0.0)
-                    if phase == PH_CATCH and stop == C[C_CATCH_DIR]:
+                    n_ev = core.log_event(ev_t, ev_kind, ev_x, ev_v, n_ev, t, L.EV_REST_ON_STOP,
+                                          y[0], 0.0)
+                    if phase == L.PH_CATCH and stop == C[L.C_CATCH_DIR]:
                         if math.isnan(info[I_THELD]):
                             info[I_THELD] = t
                         if stop_when_held:
-                            status = ST_HELD
+                            status = L.ST_HELD
                 else:
                     y[1] = 0.0
                     s = away
             else:
                 s = -stop
         elif best == _EV_SLIP:
-            f = -P[P_K] * (y[0] - P[P_X0]) + net_force(P, M, y[0], y[2], y[3])
+            f = -P[L.P_K] * (y[0] - P[L.P_X0]) + net_force(P, M, y[0], y[2], y[3])
             s_new = 1 if f > 0.0 else -1
             if on_stop == s_new:
                 s_new = -s_new
-            n_ev = log_event(ev_t, ev_kind, ev_x, ev_v, n_ev, t,
-                        EV_LEAVE_STOP if on_stop != 0 else EV_SLIP, y[0], 0.0)
+            n_ev = core.log_event(ev_t, ev_kind, ev_x, ev_v, n_ev, t,
+                        L.EV_LEAVE_STOP if on_stop != 0 else L.EV_SLIP, y[0], 0.0)
             s = s_new
             on_stop = 0
         elif best == _EV_HYST_U:
@@ -877,14 +787,14 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
             n_switch += 1
         elif best == _EV_TARGET:
             entered = True
-            info[I_TK] = t
-            info[I_XK] = y[0]
-            info[I_VK] = y[1]
-            n_ev = log_event(ev_t, ev_kind, ev_x, ev_v, n_ev, t, EV_TARGET, y[0], y[1])
-            if T[T_TERMINAL] != 0.0:
-                status = ST_TARGET
+            info[L.I_TK] = t
+            info[L.I_XK] = y[0]
+            info[L.I_VK] = y[1]
+            n_ev = core.log_event(ev_t, ev_kind, ev_x, ev_v, n_ev, t, L.EV_TARGET, y[0], y[1])
+            if T[L.T_TERMINAL] != 0.0:
+                status = L.ST_TARGET
         if n_ev >= ev_t.size:
-            status = ST_MAX_EVENTS
+            status = L.ST_MAX_EVENTS
 
     X[X_T] = t
     X[X_X] = y[0]
@@ -905,14 +815,7 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
     X[X_UREQ] = u_req
     X[X_XHAT] = xhat
     X[X_VHAT] = vhat
-    info[I_T] = t
-    info[I_X] = y[0]
-    info[I_V] = y[1]
-    info[I_NEVENTS] = n_ev
-    info[I_NSTEPS] = n_steps
-    info[I_NREJECT] = n_rej
-    info[I_NRHS] = n_rhs
-    info[I_NOUT] = i_out
+    core.write_info(info, n_ev, n_steps, n_rej, n_rhs, i_out, t, y[0], y[1])
     info[I_NREC] = n_rec
     info[I_NSWITCH] = n_switch
     info[I_IU_MAX] = iu_max

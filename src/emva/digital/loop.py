@@ -23,7 +23,7 @@ from .._records import EventLog, StateSample
 from ..control import Catch, KeyOnLaw
 from ..errors import ParameterError
 from ..params import Params
-from ..simulate import Plant, SimulationOptions
+from ..simulate import Plant, RunResult, SimulationOptions
 from ..target import TargetRegion
 from . import _kernel as DK
 from .actuator import ForceTable
@@ -61,7 +61,7 @@ class ControllerRecord:
 
 
 @dataclass(frozen=True)
-class DigitalTrajectory:
+class DigitalTrajectory(RunResult):
     """Result of :func:`simulate_digital`, comparable to the ideal Trajectory.
 
     ``t, x, v, u`` are the requested samples of the true state (``u`` the net
@@ -98,16 +98,8 @@ class DigitalTrajectory:
     _plant: Plant | None = field(default=None, repr=False, compare=False)
 
     @property
-    def ok(self) -> bool:
-        return self.status in ("completed", "rest", "held", "target")
-
-    @property
     def currents(self) -> tuple[np.ndarray, np.ndarray]:
         return self.i_upper, self.i_lower
-
-    def force_bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        plant = self._plant or Plant.from_params(self.params)
-        return plant.force_bounds(self.x)
 
     def to_dict(self, events: bool = True) -> dict:
         out: dict = {"status": self.status, "final": self.final, "stats": self.stats,
@@ -230,7 +222,7 @@ class DigitalLoop:
         if not (math.isfinite(K_new) and K_new >= 0):
             raise ParameterError(f"K = {K_new:g} N: expected a finite number >= 0")
         self.control = self.control.with_gain(K_new)
-        self.C[DK.C_K] = K_new
+        self.C[L.C_K] = K_new
 
     def run(self, t_end: float, t_eval: np.ndarray | int | None = None) -> DigitalTrajectory:
         """Advance to ``t_end`` and return what happened since the last call."""
