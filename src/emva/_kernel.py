@@ -723,6 +723,11 @@ def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out, 
         if kind == EV_TURN:
             v = 0.0
             s_new = decide_at_rest(P, C, bound, catch, phase, t, x, 0)
+            if h_ev == 0.0 and n_ev > 0 and ev_t[n_ev - 1] == t and ev_kind[n_ev - 1] == EV_TURN:
+                # the direction decided at this instant reversed at once (the segment's
+                # own field disagrees with the decision at v = 0): a stick, never a
+                # second turning point at the same instant
+                s_new = 0
             if s_new == 0:
                 log_kind = EV_STICK
             s = s_new
