@@ -14,6 +14,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 import emva
 
@@ -45,3 +46,25 @@ def test_case_792_turning_point_storm_ends_in_a_stick() -> None:
     x = traj.final["x"]
     assert abs(params["plant.k"] * (x - params.x0)) < params["friction.Fs"]
     assert params["plant.x_min"] <= x <= params["plant.x_max"]
+
+
+@pytest.mark.parametrize(("name", "key"), [
+    ("limit_case_254.json", "plant.m"),  # m = 0.1 g, k = 2e8 N/m, vs = 2.2 um/s: underflow at 1 us
+    ("limit_case_804.json", "plant.m"),  # m = 0.1 g, b = 5.3e4 N s/m: millions of steps in 0.13 ms
+    # a stroke of 1.9 nm, vs = 3.2 um/s, r = 1: 200,000 impacts in 62 us
+    ("limit_case_1198.json", "friction.vs"),
+])
+def test_sets_beyond_the_physical_bounds_are_refused_naming_the_key(name: str, key: str) -> None:
+    # each once ran into a step or event limit; the schema's physical bounds
+    # (documented in docs/parameters.md) now refuse them before any work
+    with pytest.raises(emva.ParameterError) as err:
+        load_case(name)
+    assert key in str(err.value) and "\n" not in str(err.value)
+
+
+def test_a_stroke_below_a_micrometre_is_refused() -> None:
+    from _support import preset
+
+    p = preset()
+    with pytest.raises(emva.ParameterError, match="plant.x_max - plant.x_min"):
+        p.replace({"plant.x_max": p["plant.x_min"] + 5e-7})

@@ -76,8 +76,11 @@ SCHEMA: dict[str, tuple[Key, ...]] = {
         _k("provenance", "", "Where the values come from.", default="", kind=str),
     ),
     "plant": (
-        _k("m", "kg", "Moving mass (armature and valve).", lo=0, hi=100, lo_open=True),
-        _k("k", "N/m", "Total spring stiffness.", lo=0, hi=1e9, lo_open=True),
+        _k("m", "kg", "Moving mass (armature and valve). At least 1 g: the lightest "
+           "armature and valve weigh tens of grams, and a lighter mass on the same spring "
+           "swings in microseconds, below the time resolution of a run.", lo=1e-3, hi=100),
+        _k("k", "N/m", "Total spring stiffness. At least 1 N/m: the springs of a valve "
+           "actuator hold it at mid-stroke against gravity and friction.", lo=1.0, hi=1e9),
         _k("xM", "m", "Distance between the two cores; x0 = xM/2 is the spring rest position.",
            lo=0, hi=0.1, lo_open=True, hint=_MM),
         _k("x_min", "m", "Upper stop (valve closed): smallest gap to the upper core.",
@@ -88,8 +91,14 @@ SCHEMA: dict[str, tuple[Key, ...]] = {
     "friction": (
         _k("Fc", "N", "Coulomb (sliding) friction force.", lo=0, hi=1e4),
         _k("Fs", "N", "Static (breakaway) friction force; Fs >= Fc.", lo=0, hi=1e4),
-        _k("vs", "m/s", "Stribeck velocity.", lo=0, hi=100, lo_open=True),
-        _k("delta", "-", "Stribeck exponent (1 in the paper).", lo=0, hi=10, lo_open=True),
+        _k("vs", "m/s", "Stribeck velocity. At least 10 um/s: lubricated contacts "
+           "measure 1e-4 to 1e-2 m/s, and a slower drop from Fs to Fc is a step that a run "
+           "resolves only with nanosecond steps (the switch model already has Fs and Fc).",
+           lo=1e-5, hi=100),
+        _k("delta", "-", "Stribeck exponent (1 in the paper). At least 0.1: measured "
+           "exponents lie between 0.5 and 2; below 0.1 the curve drops from Fs to about "
+           "Fc + (Fs - Fc)/e at any speed, a step at v = 0 that turns the armature "
+           "back and forth nanoseconds apart.", lo=0.1, hi=10),
         _k("b", "N s/m", "Viscous friction coefficient.", lo=0, hi=1e5),
     ),
     "impact": (
@@ -382,6 +391,10 @@ def _cross_checks(v: dict[str, dict[str, Any]], source: str) -> None:
     if p["x_min"] >= p["x_max"]:
         raise ParameterError(
             f"plant.x_min = {p['x_min']:g} m must be below plant.x_max = {p['x_max']:g} m")
+    if p["x_max"] - p["x_min"] < 1e-6:
+        raise ParameterError(
+            f"plant.x_max - plant.x_min = {p['x_max'] - p['x_min']:g} m: the stroke "
+            f"must be at least 1 um (a valve opens by millimetres)")
     if p["x_max"] >= p["xM"]:
         raise ParameterError(
             f"plant.x_max = {p['x_max']:g} m: the lower stop must lie inside (0, xM) "

@@ -1,0 +1,145 @@
+"""Random valid valves through the simulator: how does each run end?
+
+Draws parameter sets within the schema's ranges (log-uniform between a
+positive lower bound, or 1e-6 of the upper bound, and the upper bound; the
+stops and targets placed where the cross-checks allow them; sets the
+validation refuses are counted and redrawn), runs each through
+``emva.simulate`` (0.2 s from a random state, key-on law with or without its
+kick-off, or open loop) and ``emva.keyon`` (a random gain, with the catch),
+and prints the counts of each status, the crashes, the runs that logged one
+event twice at one instant, and the limit statuses (``max_steps``,
+``max_events``, ``step_size_underflow``) of valves with ``r < 1``.
+
+    python benchmarks/random_valves.py [--n 10000] [--seed 0] [--json]
+
+A count, not a timing: the sets are the same for a given seed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+import traceback
+from collections import Counter
+from typing import Any
+
+import numpy as np
+
+import emva
+from emva.errors import EmvaInputError
+from emva.params import SCHEMA
+
+LIMITS = {"max_steps", "max_events", "step_size_underflow"}
+DRAWN = ("plant", "friction", "impact", "magnet", "control")
+
+
+def _log_uniform(rng: np.random.Generator, lo: float, hi: float) -> float:
+    lo = lo if lo > 0 else hi * 1e-6
+    return float(math.exp(rng.uniform(math.log(lo), math.log(hi))))
+
+
+def draw(rng: np.random.Generator) -> dict[str, Any]:
+    """One raw parameter mapping within the schema's ranges."""
+    raw: dict[str, dict[str, Any]] = {}
+    for section in DRAWN:
+        raw[section] = {}
+        for key in SCHEMA[section]:
+            if key.kind is float and key.lo is not None and key.hi is not None:
+                raw[section][key.name] = _log_uniform(rng, key.lo, key.hi)
+    p, f, c = raw["plant"], raw["friction"], raw["control"]
+    p["x_min"] = p["xM"] * rng.uniform(0.0, 0.5)
+    p["x_max"] = p["xM"] * rng.uniform(0.5, 1.0)
+    f["Fs"] = f["Fc"] * (1.0 + rng.exponential(1.0))
+    f["Fs"] = min(f["Fs"], 1e4)
+    f["Fc"] = min(f["Fc"], f["Fs"])
+    raw["impact"]["r"] = float(rng.choice([rng.uniform(0, 1), 0.0, 1.0], p=[0.9, 0.05, 0.05]))
+    raw["magnet"]["law"] = "inverse_square"
+    c["law"] = str(rng.choice(["paper", "energy"]))
+    c["kickoff_direction"] = str(rng.choice(["open", "closed"]))
+    c["kickoff_pulses"] = int(rng.choice([1, 2]))
+    span = p["x_max"] - p["x_min"]
+    raw["target"] = {"x_open": p["x_max"] - span * rng.uniform(0, 0.2),
+                     "x_closed": p["x_min"] + span * rng.uniform(0, 0.2),
+                     "rx": span * rng.uniform(0.01, 0.3)}
+    return raw
+
+
+def repeats(events: emva.EventLog) -> int:
+    """Events of one kind logged twice at one instant."""
+    return int(np.sum((np.diff(events.t) == 0.0) & (np.diff(events.code) == 0)))
+
+
+def run(n: int, seed: int) -> dict[str, Any]:
+    rng = np.random.default_rng(seed)
+    counts: dict[str, Counter] = {"simulate": Counter(), "keyon": Counter()}
+    crashes: list[str] = []
+    refused = same_instant = 0
+    limit_r_below_1: list[dict[str, Any]] = []
+    t0 = time.perf_counter()
+    done = 0
+    while done < n:
+        raw = draw(rng)
+        try:
+            params = emva.params.validate(raw)
+        except EmvaInputError:
+            refused += 1
+            continue
+        done += 1
+        lo, hi = params["plant.x_min"], params["plant.x_max"]
+        x_init = float(rng.uniform(lo, hi))
+        v_init = float(rng.normal(0.0, 2.0))
+        mode = rng.choice(["kick", "no_kick", "open"])
+        law = (emva.OPEN_LOOP if mode == "open"
+               else emva.KeyOnLaw.from_params(params, kickoff=mode == "kick"))
+        gain = _log_uniform(rng, 1e-3, SCHEMA["control"][0].hi)
+        for kind in ("simulate", "keyon"):
+            try:
+                if kind == "simulate":
+                    traj = emva.simulate(params, law, x_init=x_init, v_init=v_init, t_end=0.2)
+                else:
+                    traj = emva.keyon(params, gain, catch=True).trajectory
+            except Exception:  # a crash is what this script counts
+                crashes.append(f"{kind} #{done}: {traceback.format_exc(limit=2)}")
+                continue
+            counts[kind][traj.status] += 1
+            if repeats(traj.events):
+                same_instant += 1
+            if traj.status in LIMITS and params["impact.r"] < 1.0:
+                limit_r_below_1.append({"set": done, "kind": kind, "status": traj.status,
+                                        "params": raw})
+    return {"n": n, "seed": seed, "refused_draws": refused,
+            "status_counts": {k: dict(v) for k, v in counts.items()},
+            "crashes": len(crashes), "crash_examples": crashes[:3],
+            "same_instant_repeats": same_instant,
+            "limit_statuses_r_below_1": len(limit_r_below_1),
+            "limit_examples": limit_r_below_1[:5],
+            "seconds": time.perf_counter() - t0}
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--n", type=int, default=10_000, help="number of valid sets")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--json", action="store_true", help="machine-readable output")
+    args = ap.parse_args()
+    res = run(args.n, args.seed)
+    if args.json:
+        print(json.dumps(res, indent=2, default=float))
+        return 0
+    print(f"{res['n']} random valid valves (seed {res['seed']}, {res['refused_draws']} draws "
+          f"refused by the validation), {res['seconds']:.0f} s")
+    for kind, c in res["status_counts"].items():
+        print(f"  {kind:8s} " + ", ".join(f"{k} {v}" for k, v in sorted(c.items())))
+    print(f"  crashes {res['crashes']}, runs with a same-instant repeat "
+          f"{res['same_instant_repeats']}, limit statuses with r < 1 "
+          f"{res['limit_statuses_r_below_1']}")
+    for ex in res["crash_examples"]:
+        print("  crash:", ex.strip().splitlines()[-1])
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
