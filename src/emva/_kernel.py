@@ -26,7 +26,9 @@ a stop, the accumulation sum, the buffers). The contract, in numbered rules
    when ``F+ > Fs`` and to ``-`` when ``F- < -Fs``, with ``F+-`` the spring,
    control and saturation evaluated on each side of ``v = 0``; otherwise the
    armature sticks. When both are possible (an unstable equilibrium) it moves
-   towards the sign of ``F+ + F-`` and stays if that is exactly zero.
+   towards the sign of ``F+ + F-`` and stays if that is exactly zero. A
+   direction the segment's field reverses at the instant it was decided is a
+   stick (no turning point twice at one instant).
 5. An impact maps ``v -> -r v`` at the stop. When the rebound speed falls
    below ``zeno_v`` and the net force holds the armature against the stop, the
    remaining accumulation of impacts is summed in closed form (geometric
