@@ -29,9 +29,12 @@ def compute_model(params: Params, settings: dict) -> SectionOutput:
                 continue
             rows.append([f"{section}.{key.name}", value, key.unit, key.doc])
     prov = params["meta.provenance"] or "given by the user's parameter file"
+    # where the values came from is on the page's header: the cached text
+    # depends on the values only
+    name = params["meta.name"]
     text = [
-        f"Parameter set: <b>{html.escape(params['meta.name'] or params.source)}</b> "
-        f"({html.escape(params.source)}, digest <code>{params.digest()}</code>).",
+        (f"Parameter set: <b>{html.escape(name)}</b>, digest " if name else
+         "Parameter set digest ") + f"<code>{params.digest()}</code>.",
         f"Provenance: {html.escape(prov)}.",
         "Model (eqs. 1-5): m dv/dt = -k (x - x0) - Ff(v) + u on x_min &le; x &le; x_max, "
         "x0 = xM/2; Stribeck friction set-valued at rest (stick while the needed force is "
@@ -403,8 +406,9 @@ SECTIONS: list[Section] = [
             compute_model, _quick_full({}, {})),
     Section("magnet", "Magnet force law and current-limited bounds", ("plant", "magnet"),
             compute_magnet, _quick_full({"imax": [12.0, 18.0]}, {"imax": [12.0, 18.0]})),
+    # the free response is simulated with the whole plant: magnet and target are read too
     Section("validation", "Identification, validation and sensitivity (Figs. 2-4)",
-            ("plant", "friction", "impact"), compute_validation,
+            ("plant", "friction", "impact", "magnet", "target"), compute_validation,
             _quick_full({"truth": {"friction.Fc": 1.15, "friction.b": 0.85}, "steps": 5,
                          "ga": {"population": 16, "generations": 8, "parents": 6},
                          "profile": 0},
@@ -420,7 +424,7 @@ SECTIONS: list[Section] = [
             _quick_full({"imax": [18.0, 12.0], "samples": 100},
                         {"imax": [18.0, 12.0], "samples": 1000})),
     Section("bifurcation", "Bifurcation analysis against the gain (Figs. 7-13, Table III)",
-            ("plant", "friction", "impact", "magnet", "target"), compute_bifurcation,
+            ("plant", "friction", "impact", "magnet", "control", "target"), compute_bifurcation,
             _quick_full({"imax": [12.0, 14.0, 16.0, 18.0], "dk": 0.25,
                          "portrait_gains": [4.4, 4.8, 14.0, 19.45, 30.0]},
                         {"imax": [12.0, 14.0, 16.0, 18.0], "dk": 0.05,
