@@ -30,6 +30,7 @@ from _support import (
 )
 
 import emva
+from emva._core import ACCUMULATION_TOL
 
 pytestmark = pytest.mark.parametrize("sim", SIMULATORS)
 
@@ -190,8 +191,15 @@ def test_bounce_on_a_stop_is_geometric_then_rests_then_leaves(sim: str, r: float
     ev = traj.events
     impacts = ev.of_kind("impact")
     v1 = first_impact_speed(params)
-    n_expected = math.ceil(math.log(zeno_v / v1) / math.log(r))  # r v_n < zeno_v first
-    assert len(impacts) == n_expected
+    # the series is summed at the first impact where two successive flights scale by
+    # the same ratio (to ACCUMULATION_TOL), at the latest where r v_n < zeno_v
+    # (before that sum, when only the zeno_v rule summed: exactly n_zeno impacts)
+    n_zeno = math.ceil(math.log(zeno_v / v1) / math.log(r))
+    assert 3 <= len(impacts) <= n_zeno
+    flights = np.diff(impacts.t)
+    assert flights[-1] / flights[-2] == pytest.approx(r, rel=2 * ACCUMULATION_TOL)
+    if len(impacts) > 3:  # the impact before did not show the series yet
+        assert abs(flights[-2] / flights[-3] / r - 1) > ACCUMULATION_TOL / 2
     assert np.all(impacts.x == params["plant.x_max"])
     assert impacts.v[0] == pytest.approx(v1, rel=1e-8)
     geometric = v1 * r ** np.arange(len(impacts))
@@ -206,8 +214,11 @@ def test_bounce_on_a_stop_is_geometric_then_rests_then_leaves(sim: str, r: float
     net = (-params["plant.k"] * (params["plant.x_max"] - params.x0)
            + params["magnet.a"] * params["magnet.Imax"] ** 2
            / (params["plant.xM"] - params["plant.x_max"] + params["magnet.g0"]) ** 2)
-    t_rest = impacts.t[-1] + 2.0 * r * impacts.v[-1] / (net / params["plant.m"] * (1 - r))
-    assert rest["t"] == pytest.approx(t_rest, abs=1e-10)
+    remaining = 2.0 * r * impacts.v[-1] / (net / params["plant.m"] * (1 - r))
+    # the flights still to come are summed from the observed ones, exact to the
+    # agreement that started the sum
+    assert rest["t"] == pytest.approx(impacts.t[-1] + remaining,
+                                      abs=1e-10 + 2 * ACCUMULATION_TOL * remaining)
     # every flight between impacts turns once, near the stop
     assert kinds[1:i_rest].count("turn") == len(impacts) - 1
     # the pulse ends: the spring pulls the armature off the stop

@@ -36,9 +36,16 @@ for the virtual bench) is a loop over this core. The contract, in numbered rules
 5. **Redone step.** The step is redone to the event instant so the event
    state has the 5th-order accuracy; for an impact :func:`landing_dt` gives
    the Newton correction of the step size that lands ``x`` on the stop.
-6. **Accumulations.** After an impact ``v -> -r v``, :func:`zeno_time` is the
-   closed-form remaining time of an accumulation of impacts under a constant
-   acceleration into the stop (the geometric series ``2 v / (a (1 - r))``).
+6. **Accumulations.** After an impact ``v -> -r v`` that the Filippov rule on
+   the stop holds (the force pulling away, with the control on its branch
+   away from the stop, i.e. its worst case, does not exceed ``Fs``), the rest
+   of the accumulation is summed in closed form and the armature rests on
+   the stop: when the rebound is slower than ``zeno_v`` by :func:`zeno_time`
+   (the geometric series ``2 v / (a (1 - r))`` under the acceleration ``a``
+   into the stop), and for any ``r < 1`` as soon as three successive impacts
+   on the stop, with only turning points between them, show one geometric
+   series (:func:`accumulation_time`; this covers friction and a control
+   that switches with the sign of ``v`` at every rebound).
 7. **Buffers.** :func:`log_event` appends to the event buffer (it never
    overflows: a full buffer is the plant's ``ST_MAX_EVENTS``);
    :func:`fill_samples` writes the state columns of the samples of a step
@@ -60,6 +67,8 @@ import numba as nb
 import numpy as np
 
 from ._layout import (
+    EV_IMPACT,
+    EV_TURN,
     I_NEVENTS,
     I_NOUT,
     I_NREJECT,
@@ -279,6 +288,53 @@ def zeno_time(v, a, r):
     if r >= 1.0 or v == 0.0 or not (a > 0.0):
         return 0.0
     return 2.0 * abs(v) / (a * (1.0 - r))
+
+
+#: relative agreement of two successive rebound cycles (speed ratio and time ratio) that
+#: marks an accumulation of impacts under a constant force: the flights then scale
+#: exactly by the speed ratio, so the rest of the series is summed (rule 6)
+ACCUMULATION_TOL = 1e-4
+
+
+@nb.njit(cache=True, inline="always")
+def accumulation_time(t1, v1, t2, v2, t3, v3):
+    """Remaining time of an accumulation seen in three successive impacts on one stop at
+    ``t1 < t2 < t3`` with incoming speeds ``v1, v2, v3`` (only turning points between
+    them), or -1 when they are not one geometric series.
+
+    Under piecewise constant forces (the force into the stop, Coulomb friction, a control
+    that switches with the sign of ``v``) every flight is the previous one scaled by the
+    speed ratio ``rho = |v3 / v2|``: the two ratios ``|v2 / v1|``, ``|v3 / v2|`` and the
+    flight-time ratio ``(t3 - t2) / (t2 - t1)`` agree, and the flights still to come sum
+    to ``(t3 - t2) rho / (1 - rho)``. Without friction ``rho = r`` and this is
+    ``2 v / (a (1 - r))`` with ``v = r |v3|`` the rebound speed and ``a`` the
+    acceleration into the stop."""
+    if v1 == 0.0 or v2 == 0.0 or not (t1 < t2 < t3):
+        return -1.0
+    rho1 = abs(v2 / v1)
+    rho = abs(v3 / v2)
+    if not (rho < 1.0) or rho1 >= 1.0:
+        return -1.0
+    tau = (t3 - t2) / (t2 - t1)
+    if abs(rho / rho1 - 1.0) > ACCUMULATION_TOL or abs(tau / rho - 1.0) > ACCUMULATION_TOL:
+        return -1.0
+    return (t3 - t2) * rho / (1.0 - rho)
+
+
+@nb.njit(cache=True, inline="always")
+def accumulation_from_log(ev_t, ev_kind, ev_x, ev_v, n, t, x, v_in):
+    """:func:`accumulation_time` of the impact at ``(t, x)`` with incoming speed ``v_in``
+    and the two before it in the event buffer (its first ``n`` entries, the present
+    impact not among them), when the last four entries are impact, turn, impact, turn
+    on the same stop; otherwise -1."""
+    if n < 4:
+        return -1.0
+    if not (ev_kind[n - 1] == EV_TURN and ev_kind[n - 2] == EV_IMPACT
+            and ev_kind[n - 3] == EV_TURN and ev_kind[n - 4] == EV_IMPACT):
+        return -1.0
+    if ev_x[n - 2] != x or ev_x[n - 4] != x:
+        return -1.0
+    return accumulation_time(ev_t[n - 4], ev_v[n - 4], ev_t[n - 2], ev_v[n - 2], t, v_in)
 
 
 # -- buffers -------------------------------------------------------------------------------

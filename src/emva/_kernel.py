@@ -29,11 +29,12 @@ a stop, the accumulation sum, the buffers). The contract, in numbered rules
    towards the sign of ``F+ + F-`` and stays if that is exactly zero. A
    direction the segment's field reverses at the instant it was decided is a
    stick (no turning point twice at one instant).
-5. An impact maps ``v -> -r v`` at the stop. When the rebound speed falls
-   below ``zeno_v`` and the net force holds the armature against the stop, the
-   remaining accumulation of impacts is summed in closed form (geometric
-   series under constant acceleration) and the armature rests on the stop; it
-   leaves when the force pulling away exceeds ``Fs``.
+5. An impact maps ``v -> -r v`` at the stop. When the Filippov rule on the
+   stop holds the armature (rule 4 with the control on its branch away from
+   the stop) and either the rebound speed falls below ``zeno_v`` or three
+   successive impacts show one geometric series, the remaining accumulation
+   of impacts is summed in closed form (core rule 6) and the armature rests
+   on the stop; it leaves when the force pulling away exceeds ``Fs``.
 6. At rest nothing changes until the next time event; with none left the run
    ends with status REST (or HELD on a stop).
 7. The run ends with a status instead of hanging: ``max_steps``,
@@ -66,6 +67,7 @@ from ._core import (
     B4,
     B5,
     B6,
+    accumulation_from_log,
     clamp_step,
     dense_eval,
     dp_dense_coef,
@@ -612,6 +614,13 @@ def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out, 
             hi = -1.0
             if side * gb <= 0.0 and not (kind == EV_TARGET and gb == 0.0):
                 hi = 1.0
+            elif e >= 2 and best == 1 and kind != EV_TARGET:
+                # an impact ends the segment inside the step: the step end lies beyond
+                # the stop, where a field such as the coil bound (a pole at zero gap)
+                # has no meaning, so the surface is checked at the impact instead
+                xq, vq = _dense(x, v, h, q, best_theta)
+                if side * _event_value(kind, P, C, T, bound, xq, vq, s, ur) <= 0.0:
+                    hi = best_theta
             elif kind == EV_IMPACT and theta_turn > 0.0:
                 # past the stop and back within the step (core rule 4)
                 hi = impact_bracket(P, s, dense_eval(x, h, q, 0, theta_turn), theta_turn)
@@ -742,7 +751,19 @@ def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out, 
             n_ev = log_event(ev_t, ev_kind, ev_x, ev_v, n_ev, t, EV_IMPACT, x, v_in)
             log_kind = -1
             away = decide_at_rest(P, C, bound, catch, phase, t, x, stop)
-            if abs(v) < zeno_v and away == 0:
+            dt_acc = -1.0
+            if away == 0 and P[P_R] < 1.0 and v != 0.0 and abs(v) >= zeno_v:
+                # an accumulation faster than zeno_v, seen in the impacts (core rule 6)
+                dt_acc = accumulation_from_log(ev_t, ev_kind, ev_x, ev_v, n_ev - 1, t, x, v_in)
+                if dt_acc > t_next - t:
+                    dt_acc = -1.0  # a time event first changes the force: bounce on
+            if dt_acc >= 0.0:
+                t += dt_acc
+                v = 0.0
+                s = 0
+                on_stop = stop
+                log_kind = EV_REST_ON_STOP
+            elif abs(v) < zeno_v and away == 0:
                 # chattering: sum the remaining impacts, then rest on the stop
                 if P[P_R] < 1.0 and v != 0.0:
                     if phase == PH_CATCH:

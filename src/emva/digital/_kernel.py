@@ -39,9 +39,10 @@ the ideal plant (:mod:`emva._kernel`). The public wrapper is
    new direction that reverses at once (``|F|`` just at ``Fs`` and falling)
    is a stick; a stick that starts with ``|F|`` at ``Fs`` slips at once only
    if ``|F|`` is still growing, and not twice at the same instant.
-7. Impacts ``v -> -r v``. A rebound slower than ``zeno_v`` with the net
-   force holding the armature ends in rest on the stop after the core's
-   accumulation time, cut at the next sample instant (where the controller
+7. Impacts ``v -> -r v``. A rebound slower than ``zeno_v``, or any
+   rebound once three successive impacts show one geometric series, with the
+   net force holding the armature ends in rest on the stop after the core's
+   accumulation time (core rule 6), cut at the next sample instant (where the controller
    may change the force); over that time the sensor and, with the coil
    actuator, the currents relax in closed form at the fixed gap.
 8. Coil ``k``: ``L(g) di/dt = m_k V - R i - i L'(g) dg/dt`` with
@@ -739,11 +740,19 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
                 info[I_VSEAT] = v_in
             f = -P[L.P_K] * (y[0] - P[L.P_X0]) + net_force(P, M, y[0], y[2], y[3])
             away = rest_decision(P, f, stop)
-            if (abs(y[1]) < zeno_v and away == 0) or y[1] == 0.0:
+            dt_acc = -1.0
+            if away == 0 and P[L.P_R] < 1.0 and y[1] != 0.0 and abs(y[1]) >= zeno_v:
+                # an accumulation faster than zeno_v, seen in the impacts (core rule 6)
+                dt_acc = core.accumulation_from_log(ev_t, ev_kind, ev_x, ev_v, n_ev - 1, t,
+                                                    y[0], v_in)
+                if dt_acc > t_next - t:
+                    dt_acc = -1.0  # the controller may change the force first: bounce on
+            if (abs(y[1]) < zeno_v and away == 0) or y[1] == 0.0 or dt_acc >= 0.0:
                 if away == 0:
                     # sum the remaining impacts (core rule 6), up to the next sample
                     # instant, where the controller may change the force
-                    dt_z = min(core.zeno_time(y[1], abs(f) / P[L.P_M], P[L.P_R]), t_next - t)
+                    dt_z = min(dt_acc if dt_acc >= 0.0 else
+                               core.zeno_time(y[1], abs(f) / P[L.P_M], P[L.P_R]), t_next - t)
                     y[1] = 0.0
                     s = 0
                     on_stop = stop
