@@ -121,7 +121,10 @@ SCHEMA: dict[str, tuple[Key, ...]] = {
            "exponents lie between 0.5 and 2; below 0.1 the curve drops from Fs to about "
            "Fc + (Fs - Fc)/e at any speed, a step at v = 0 that turns the armature "
            "back and forth nanoseconds apart.", lo=0.1, hi=10),
-        _k("b", "N s/m", "Viscous friction coefficient.", lo=0, hi=1e5),
+        _k("b", "N s/m", "Viscous friction coefficient. At most 1000 N s/m: valve "
+           "dampers and lubricant films measure at most hundreds of N s/m, and with "
+           "m >= 1 g the viscous time m/b stays above 1 us (a stiffer damper, b/m near "
+           "1e8 1/s, needs nanosecond steps and ends a run at max_steps).", lo=0, hi=1e3),
     ),
     "impact": (
         _k("r", "-", "Restitution coefficient at both stops: v+ = -r v-.", lo=0, hi=1),
