@@ -72,7 +72,7 @@ def repeats(events: emva.EventLog) -> int:
     return int(np.sum((np.diff(events.t) == 0.0) & (np.diff(events.code) == 0)))
 
 
-def run(n: int, seed: int) -> dict[str, Any]:
+def run(n: int, seed: int, seconds: float = math.inf) -> dict[str, Any]:
     rng = np.random.default_rng(seed)
     counts: dict[str, Counter] = {"simulate": Counter(), "keyon": Counter()}
     crashes: list[str] = []
@@ -80,7 +80,7 @@ def run(n: int, seed: int) -> dict[str, Any]:
     limit_r_below_1: list[dict[str, Any]] = []
     t0 = time.perf_counter()
     done = 0
-    while done < n:
+    while done < n and time.perf_counter() - t0 < seconds:
         raw = draw(rng)
         try:
             params = emva.params.validate(raw)
@@ -110,7 +110,7 @@ def run(n: int, seed: int) -> dict[str, Any]:
             if traj.status in LIMITS and params["impact.r"] < 1.0:
                 limit_r_below_1.append({"set": done, "kind": kind, "status": traj.status,
                                         "params": raw})
-    return {"n": n, "seed": seed, "refused_draws": refused,
+    return {"n": done, "seed": seed, "refused_draws": refused,
             "status_counts": {k: dict(v) for k, v in counts.items()},
             "crashes": len(crashes), "crash_examples": crashes[:3],
             "same_instant_repeats": same_instant,
@@ -123,9 +123,11 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=10_000, help="number of valid sets")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--seconds", type=float, default=math.inf,
+                    help="stop drawing after this wall time (the count run is reported)")
     ap.add_argument("--json", action="store_true", help="machine-readable output")
     args = ap.parse_args()
-    res = run(args.n, args.seed)
+    res = run(args.n, args.seed, args.seconds)
     if args.json:
         print(json.dumps(res, indent=2, default=float))
         return 0
@@ -138,6 +140,9 @@ def main() -> int:
           f"{res['limit_statuses_r_below_1']}")
     for ex in res["crash_examples"]:
         print("  crash:", ex.strip().splitlines()[-1])
+    for ex in res["limit_examples"]:
+        print(f"  limit: set {ex['set']} {ex['kind']} {ex['status']} r = "
+              f"{ex['params']['impact']['r']:.3g}")
     return 0
 
 
