@@ -132,3 +132,21 @@ def test_case_1613_saturation_is_checked_at_the_impact_not_beyond_the_stop() -> 
     assert len(traj.events) < 5_000
     assert same_instant_repeats(traj.events) == 0
     assert params["plant.x_min"] <= traj.final["x"] <= params["plant.x_max"]
+
+
+def test_case_934_at_the_mass_bound_rests_where_static_friction_holds_the_spring() -> None:
+    # The drawn set (m = 0.42 g) is refused above; the same valve at the 1 g bound: the
+    # two-pulse kick-off throws it against the stops (r = 0.966, about 80 impacts at
+    # 15 m/s and less), then it swings freely and sticks near x0.
+    case = json.loads((DATA / "limit_case_934.json").read_text())
+    raw = {k: v for k, v in case["params"].items() if k != "meta"}
+    raw["plant"]["m"] = 1e-3
+    params = emva.params.validate(raw)
+    traj = emva.keyon(params, case["extra"]["K"], catch=case["extra"]["catch"]).trajectory
+    # got max_events at m = 0.42 g: 100,000 impacts during the key-on
+    assert traj.status == "rest"
+    assert traj.events.kind[-1] == "stick"
+    x = traj.final["x"]
+    assert abs(params["plant.k"] * (x - params.x0)) <= params["friction.Fs"]
+    assert 10 < len(traj.events.of_kind("impact")) < 1_000
+    assert same_instant_repeats(traj.events) == 0
