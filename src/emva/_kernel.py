@@ -41,6 +41,7 @@ import numba as nb
 import numpy as np
 
 from ._curve import curve_eval
+from ._strategy_laws import square_wave, square_wave_next_switch
 
 # -- array layouts shared with emva.simulate ---------------------------------
 P_M, P_K, P_X0, P_XMIN, P_XMAX, P_FC, P_FS, P_VS, P_DELTA, P_B, P_R, P_XM = range(12)
@@ -48,8 +49,10 @@ P_SIZE = 12
 
 (C_LAW, C_K, C_EPS, C_ESTAR, C_KICK_T, C_KICK_F, C_KICK_DIR, C_KICK_N, C_SATURATE,
  C_CATCH, C_CATCH_DIR) = range(11)
-C_SIZE = 11
-LAW_NONE, LAW_PAPER, LAW_ENERGY = 0, 1, 2
+# strategy hook: the open-loop square wave of LAW_RESONANCE (emva._strategy_laws)
+C_WAVE_F, C_WAVE_FREQ, C_WAVE_DUTY, C_WAVE_PHASE = range(11, 15)
+C_SIZE = 15
+LAW_NONE, LAW_PAPER, LAW_ENERGY, LAW_RESONANCE = 0, 1, 2, 3
 
 T_ON, T_XC, T_RX, T_RV, T_TERMINAL = range(5)
 T_SIZE = 5
@@ -144,6 +147,8 @@ def u_request(C, phase, t, s, dz, eside):
             sign = -sign
         return sign * C[C_KICK_F]
     law = int(C[C_LAW])
+    if law == LAW_RESONANCE:  # strategy hook: open loop, whatever the motion
+        return square_wave(t, C[C_WAVE_F], C[C_WAVE_FREQ], C[C_WAVE_DUTY], C[C_WAVE_PHASE])
     if law == LAW_NONE or dz == 1 or s == 0:
         return 0.0
     u = C[C_K] * s
@@ -439,6 +444,12 @@ def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out,
                 t_next = t_end
         else:
             t_next = t_end
+            if law == LAW_RESONANCE and phase == PH_KEYON:
+                # strategy hook: the switching instants of the wave are time events
+                t_sw = square_wave_next_switch(t, C[C_WAVE_FREQ], C[C_WAVE_DUTY],
+                                               C[C_WAVE_PHASE])
+                if t_sw < t_next:
+                    t_next = t_sw
 
         if s == 0:
             # at rest: nothing changes before the next time event
@@ -449,7 +460,7 @@ def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out,
                 if phase == PH_CATCH:
                     out_u[i_out] = u_applied(P, C, bound, catch, phase, t_out[i_out], x, 0.0,
                                              1, 0, -1, 0)
-                elif phase == PH_KICK:
+                elif phase == PH_KICK or law == LAW_RESONANCE:
                     ur0 = u_request(C, phase, t_out[i_out], 0, 0, -1)
                     out_u[i_out] = u_applied(P, C, bound, catch, phase, t_out[i_out], x, 0.0,
                                              0, 0, -1, saturated(P, C, bound, ur0, x))

@@ -181,6 +181,28 @@ SCHEMA: dict[str, tuple[Key, ...]] = {
         _k("eps_sigmas", "-", "Dead-zone width in standard deviations of the estimated "
            "velocity's noise, used when no eps is given.", default=3.0, lo=0, hi=100),
     ),
+    "strategies": (
+        _k("resonance_force", "N", "Amplitude F_r of the open-loop resonance excitation "
+           "(a square force, saturated at the coil bounds).", default=22.0, lo=0, hi=1e4,
+           lo_open=True),
+        _k("resonance_ratio", "-", "Drive frequency of the resonance excitation over the "
+           "nominal natural frequency sqrt(k/m) / (2 pi).", default=1.0, lo=0, hi=10,
+           lo_open=True),
+        _k("resonance_duty", "-", "Fraction of each half period a coil of the resonance "
+           "excitation is on (1 = the coils take turns without a pause).", default=1.0,
+           lo=0, hi=1, lo_open=True),
+        _k("resonance_phase", "-", "Phase of the resonance excitation at t = 0, as a "
+           "fraction of its period.", default=0.0, lo=0, hi=1, hi_open=True),
+        _k("bound_depth", "-", "Where the current-limit bound stops pumping: its energy "
+           "target is that of rest this far inside Omega (in target radii rx).",
+           default=0.25, lo=0, hi=1, lo_open=True),
+        _k("mc_friction", "-", "Monte Carlo of the comparison: Fc, Fs, vs and b uniform "
+           "within this fraction of their values.", default=0.2, lo=0, hi=1, hi_open=True),
+        _k("mc_stiffness", "-", "Monte Carlo of the comparison: k uniform within this "
+           "fraction.", default=0.05, lo=0, hi=1, hi_open=True),
+        _k("mc_mass", "-", "Monte Carlo of the comparison: m uniform within this fraction.",
+           default=0.05, lo=0, hi=1, hi_open=True),
+    ),
 }
 
 _SECTION_DOCS = {
@@ -194,6 +216,8 @@ _SECTION_DOCS = {
     "coil": "Coil drivers of the digital loop (optional section; docs/digital.md).",
     "sensor": "Position sensor, sampling and velocity estimator of the digital loop "
               "(optional section; docs/digital.md).",
+    "strategies": "Key-on strategies compared by emva strategies (optional section; "
+                  "docs/strategies.md).",
 }
 
 # Sections a file must contain (the others have defaults for every key).

@@ -188,7 +188,8 @@ class Trajectory:
 def _pack_control(params: Params, control: KeyOnLaw, catch: Catch | None,
                   target_stop: str) -> np.ndarray:
     c = np.zeros(K.C_SIZE)
-    c[K.C_LAW] = {"none": K.LAW_NONE, "paper": K.LAW_PAPER, "energy": K.LAW_ENERGY}[control.law]
+    c[K.C_LAW] = {"none": K.LAW_NONE, "paper": K.LAW_PAPER, "energy": K.LAW_ENERGY,
+                  "bound": K.LAW_ENERGY, "resonance": K.LAW_RESONANCE}[control.law]
     c[K.C_K] = control.K
     c[K.C_EPS] = control.eps
     x_stop = params["plant.x_max"] if target_stop == "open" else params["plant.x_min"]
@@ -199,6 +200,9 @@ def _pack_control(params: Params, control: KeyOnLaw, catch: Catch | None,
         c[K.C_KICK_DIR] = 1.0 if control.kickoff.direction == "open" else -1.0
         c[K.C_KICK_N] = control.kickoff.pulses
     c[K.C_SATURATE] = 1.0 if control.saturate else 0.0
+    # strategy hook: slots a law of emva.strategies sets itself, by layout name
+    for name, value in getattr(control, "kernel_slots", dict)().items():
+        c[getattr(K, "C_" + name)] = value
     if catch is not None:
         c[K.C_CATCH] = 1.0
         c[K.C_CATCH_DIR] = 1.0 if catch.stop == "open" else -1.0

@@ -93,6 +93,7 @@ from .._kernel import (
     EV_TURN,
     LAW_ENERGY,
     LAW_NONE,
+    LAW_RESONANCE,
     P_FS,
     P_K,
     P_M,
@@ -119,6 +120,7 @@ from .._kernel import (
     T_XC,
     friction_moving,
 )
+from .._strategy_laws import square_wave
 
 # -- array layouts shared with emva.digital.loop -------------------------------
 # coil / actuator
@@ -133,7 +135,9 @@ S_SIZE = 6
 # controller
 (C_LAW, C_K, C_EPS, C_ESTAR, C_KICK_T, C_KICK_F, C_KICK_DIR, C_KICK_N, C_CATCH, C_CATCH_I,
  C_CATCH_DIR, C_DET_XC, C_DET_RX, C_DET_RV) = range(14)
-C_SIZE = 14
+# strategy hook: the open-loop square wave of LAW_RESONANCE (emva._strategy_laws)
+C_WAVE_F, C_WAVE_FREQ, C_WAVE_DUTY, C_WAVE_PHASE = range(14, 18)
+C_SIZE = 18
 
 # options
 (O_RTOL, O_ATOL_X, O_ATOL_V, O_ATOL_I, O_HMAX, O_H0, O_MAX_STEPS, O_EVENT_TOL, O_ZENO_V,
@@ -469,8 +473,10 @@ def measure(P, S, z, noise_k):
 
 
 @nb.njit(cache=True)
-def law_force(P, C, xhat, vhat):
+def law_force(P, C, t, xhat, vhat):
     law = int(C[C_LAW])
+    if law == LAW_RESONANCE:  # strategy hook: open loop, read at the sample instant
+        return square_wave(t, C[C_WAVE_F], C[C_WAVE_FREQ], C[C_WAVE_DUTY], C[C_WAVE_PHASE])
     if law == LAW_NONE or abs(vhat) <= C[C_EPS]:
         return 0.0
     u = C[C_K] if vhat > 0.0 else -C[C_K]
@@ -613,7 +619,7 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
                     if t - kick_t0 >= C[C_KICK_T] - 1e-15:
                         u_req = -u_req
                 else:
-                    u_req = law_force(P, C, xhat, vhat)
+                    u_req = law_force(P, C, t, xhat, vhat)
                 iref_u = 0.0
                 iref_l = 0.0
                 if u_req > 0.0:

@@ -218,8 +218,8 @@ class DigitalLoop:
     def _pack_control(self) -> np.ndarray:
         p, law = self.params, self.control
         c = np.zeros(DK.C_SIZE)
-        c[DK.C_LAW] = {"none": K.LAW_NONE, "paper": K.LAW_PAPER,
-                       "energy": K.LAW_ENERGY}[law.law]
+        c[DK.C_LAW] = {"none": K.LAW_NONE, "paper": K.LAW_PAPER, "energy": K.LAW_ENERGY,
+                       "bound": K.LAW_ENERGY, "resonance": K.LAW_RESONANCE}[law.law]
         c[DK.C_K] = law.K
         c[DK.C_EPS] = self.eps
         stop = self.target.stop if self.target is not None else p["target.stop"]
@@ -230,6 +230,9 @@ class DigitalLoop:
             c[DK.C_KICK_F] = law.kickoff.force
             c[DK.C_KICK_DIR] = 1.0 if law.kickoff.direction == "open" else -1.0
             c[DK.C_KICK_N] = law.kickoff.pulses
+        # strategy hook: slots a law of emva.strategies sets itself, by layout name
+        for name, value in getattr(law, "kernel_slots", dict)().items():
+            c[getattr(DK, "C_" + name)] = value
         if self.catch is not None and self.target is not None:
             c[DK.C_CATCH] = 1.0
             c[DK.C_CATCH_I] = min(self.catch.current, p["magnet.Imax"])
