@@ -391,6 +391,96 @@ def comparison_table(numbers: dict, params: Params, is_preset: bool) -> Table:
                  columns, rows)
 
 
+# -- key-on strategies compared --------------------------------------------------
+
+
+def compute_strategies(params: Params, settings: dict) -> SectionOutput:
+    from ..strategies.compare import compare_strategies
+
+    r = compare_strategies(params, samples=settings["samples"],
+                           detuning_samples=settings["detuning_samples"], seed=0, workers=1)
+    d = r.to_dict()
+    v = d["verdict"]
+
+    def ms(t):
+        return "no entry" if t is None else f"{t * 1e3:.1f}"
+
+    rows = [[x["strategy"], x["setting"], f"{x['success']:.1%}", ms(x["t_k_median"]),
+             ms(x["t_k_p95"]), ms(x["ideal"]["t_k"]), ms(x["bench"]["t_k"]), x["energy"],
+             x["peak_current"], x["ideal"]["strokes"]] for x in d["rows"]]
+    band = v["resonance_entry_ratios"]
+    f_lo, f_hi = v["frequency_spread"]
+    causes = v["success_by_cause"]
+
+    def said(flag) -> str:
+        return "not measured" if flag is None else ("holds" if flag else "does not hold")
+
+    by_cause = "; ".join(
+        f"{'friction alone' if c == 'friction' else 'k and m alone'}: resonance "
+        f"{s['resonance']:.1%}, paper's law {s['paper']:.1%}" for c, s in causes.items())
+    text = [
+        f"The paper's claim (Section I): {html.escape(v['claim'])}.",
+        f"Measured, {d['samples']} Monte Carlo samples per strategy (friction "
+        f"&plusmn;{params['strategies.mc_friction']:.0%}, k &plusmn;"
+        f"{params['strategies.mc_stiffness']:.0%}, m &plusmn;{params['strategies.mc_mass']:.0%}"
+        f", the same draws for every strategy, resonance tuned on the nominal "
+        f"f_n = {d['natural_frequency']:.1f} Hz): the spec is met by {v['paper_success']:.1%} "
+        f"(paper's law), {v['energy_success']:.1%} (energy law), "
+        f"{v['resonance_success']:.1%} (resonance) and {v['bound_success']:.1%} (bound).",
+        f"On the nominal valve the resonance excitation enters only for f_drive/f_n in "
+        f"{'no point' if band is None else f'[{band[0]:g}, {band[1]:g}]'}, while the "
+        f"k and m draws move f_n over [{f_lo:.3f}, {f_hi:.3f}] of its nominal value. "
+        f"{by_cause}.",
+        f"<b>Verdict</b>: 'requires good knowledge of the resonance frequency' "
+        f"{said(v['frequency_claim_holds'])}; 'suffers mainly from friction variations' "
+        f"{said(v['friction_claim_holds'])}: an open-loop square wave keeps its phase under "
+        "Coulomb friction (a constant force only shifts the centre of each half turn), and "
+        "loses it when k or m move the natural frequency.",
+        f"The current-limit bound (u at the coil bound in the direction of v until the "
+        f"energy suffices, then held) is the fastest on the ideal loop: "
+        f"{d['bound_is_fastest']}. It is not a lower bound for every valve: where the "
+        "bound's first stroke stalls short of the stop (on the preset between about 16 and "
+        "17.5 A) the resonance excitation enters sooner, and on the bench the slew of the "
+        "coils makes it stall at 18 A too (docs/strategies.md). Energy: "
+        f"{d['energy_kind']}, on the virtual bench.",
+    ]
+    out = SectionOutput(paragraphs=text)
+    res_band = "no entry" if band is None else f"[{band[0]:g}, {band[1]:g}]"
+    fr = causes.get("friction", {})
+    out.tables.append(Table(
+        "strategies_claim", "The paper's claim beside the measured answer",
+        ["the paper says", "measured", "verdict"],
+        [["resonance excitation requires good knowledge of the resonance frequency",
+          f"enters for f_drive/f_n in {res_band}; f_n spread of the draws "
+          f"[{f_lo:.3f}, {f_hi:.3f}]; success {v['resonance_success']:.1%} against "
+          f"{v['paper_success']:.1%} for the paper's law", said(v["frequency_claim_holds"])],
+         ["it suffers from parameter uncertainties mainly due to friction variations",
+          "friction alone: " + (", ".join(f"{k} {x:.1%}" for k, x in fr.items()) or "-"),
+          said(v["friction_claim_holds"])],
+         ["the energy-based law does not",
+          f"paper's law {v['paper_success']:.1%}, energy law {v['energy_success']:.1%}",
+          said(v["paper_success"] >= v["resonance_success"])]]))
+    out.tables.append(Table(
+        "strategies", "Key-on strategies compared (t_k quantiles over all samples, no entry "
+        "counting as infinite; energy and peak current on the bench)",
+        ["strategy", "setting", "success", "t_k median (ms)", "t_k p95 (ms)",
+         "ideal t_k (ms)", "bench t_k (ms)", "energy (J)", "peak current (A)", "strokes"],
+        rows))
+    out.tables.append(Table(
+        "strategies_detuning", "Resonance excitation against f_drive / f_n",
+        ["f_drive / f_n", "nominal t_k (ms)", "success", "t_k median (ms)"],
+        [[x["ratio"], ms(x["nominal_t_k"]), x["success"], ms(x["t_k_median"])]
+         for x in d["detuning"]["rows"]]))
+    out.figures.append(Figure("strategies", "Key-on strategies: Monte Carlo, detuning, "
+                              "time-energy front", r.plot()))
+    out.numbers.update({"strategies_bound_fastest": d["bound_is_fastest"],
+                        "strategies_resonance_success": v["resonance_success"],
+                        "strategies_paper_success": v["paper_success"],
+                        "strategies_frequency_claim": v["frequency_claim_holds"],
+                        "strategies_friction_claim": v["friction_claim_holds"]})
+    return out
+
+
 def _quick_full(quick_value, full_value):
     return lambda quick: quick_value if quick else full_value
 
@@ -427,6 +517,11 @@ SECTIONS: list[Section] = [
     Section("bench", "The virtual test bench against the ideal model (Figs. 15-19)",
             ("plant", "friction", "impact", "magnet", "control", "target", "coil", "sensor"),
             compute_bench, _quick_full({"dk": 1.0}, {"dk": 0.25})),
+    Section("strategies", "Key-on strategies compared",
+            ("plant", "friction", "impact", "magnet", "control", "target", "coil", "sensor",
+             "strategies"), compute_strategies,
+            _quick_full({"samples": 100, "detuning_samples": 40},
+                        {"samples": 1000, "detuning_samples": 200})),
     Section("keyon", "The key-on manoeuvre at the chosen gain (Fig. 19)",
             ("plant", "friction", "impact", "magnet", "control", "target"), compute_keyon,
             _quick_full({}, {})),
