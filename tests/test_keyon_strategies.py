@@ -265,3 +265,13 @@ def test_cli_strategies_bad_input_is_one_line(capsys, argv, needle):
     assert exc.value.code == 2
     err = capsys.readouterr().err.strip()
     assert needle in err and len(err.splitlines()) == 1
+
+
+def test_force_table_valve_takes_overrides_and_the_comparison():
+    """A tabulated force map leaves magnet.a at its placeholder 0; changing any other
+    value (every Monte Carlo draw does) must not trip over it."""
+    p = emva.load_params(preset="dibernardo2012_table")
+    q = p.replace({"plant.k": 1.02e5})
+    assert q["plant.k"] == 1.02e5 and q["magnet.law"] == "table"
+    mc = strategy_monte_carlo(p, default_strategies(p), samples=3, seed=0, workers=1)
+    assert mc.reached[3].all()  # the bound enters on every draw

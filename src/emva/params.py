@@ -270,6 +270,17 @@ class Params:
                 raise ParameterError(
                     f"{_shown(dotted)}: unknown parameter (sections: {', '.join(SCHEMA)})")
             raw.setdefault(section, {})[key] = value
+        # a key that is only required under another choice holds a placeholder that
+        # need not pass its range (magnet.a = 0 with a force table): leave it out
+        for section, keys in SCHEMA.items():
+            for k in keys:
+                if k.required_if is None or f"{section}.{k.name}" in changes:
+                    continue
+                ref, want = k.required_if
+                placeholder = k.default if k.default is not None else 0.0
+                if (raw.get(section, {}).get(ref) != want
+                        and raw.get(section, {}).get(k.name) == placeholder):
+                    raw[section].pop(k.name)
         return validate(raw, source=f"{self.source} with overrides", base_dir=self.base_dir)
 
     def to_dict(self) -> dict[str, dict[str, Any]]:
