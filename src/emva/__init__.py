@@ -54,6 +54,10 @@ _EXPORTS: dict[str, tuple[str, ...]] = {
     ".simulate": (
         "EventLog", "Plant", "SimulationOptions", "Trajectory", "simulate",
     ),
+    ".strategies": (
+        "BoundLaw", "ResonanceLaw", "Strategy", "StrategyComparison", "compare_strategies",
+        "run_strategy",
+    ),
     ".target": (
         "TargetRegion",
     ),
