@@ -8,6 +8,7 @@ The contract, in numbered rules (the public wrapper is :mod:`emva.simulate`):
    flag, phase (kick-off, key-on, catch).
 2. Smooth segments are integrated by Dormand-Prince 5(4) with its 4th-order
    dense output; a step never crosses a time event (kick-off boundaries,
+   the switching instants of the open-loop square wave ``LAW_RESONANCE``,
    ``t_end``), it ends on it.
 3. After each accepted step every active event function is checked at the
    step end (the common ones by a cheap screen first); the target ellipse is

@@ -18,9 +18,10 @@ the rules of :mod:`emva._kernel` hold unless changed here):
 4. At a sample instant the controller runs once, in this order: reading
    ``clip(round((z + offset + sigma n_k) / q) q, 0, range) - offset`` with
    the k-th pre-drawn standard normal ``n_k``; the velocity estimator (an IIR
-   filter, direct form II transposed); the law (kick-off, ``K dz(v)``, or
-   the catch once the estimate is inside the detection ellipse); the
-   force-to-current inversion at the measured gap, clipped to ``iref_max``;
+   filter, direct form II transposed); the law (kick-off, ``K dz(v)``, the
+   open-loop square wave read at the sample instant, or the catch once the
+   estimate is inside the detection ellipse); the force-to-current
+   inversion at the measured gap, clipped to ``iref_max``;
    the references are then held (zero-order hold). With the coil actuator
    the hysteresis modes are re-evaluated; with the ideal actuator the
    currents jump to the references.
