@@ -275,3 +275,12 @@ def test_force_table_valve_takes_overrides_and_the_comparison():
     assert q["plant.k"] == 1.02e5 and q["magnet.law"] == "table"
     mc = strategy_monte_carlo(p, default_strategies(p), samples=3, seed=0, workers=1)
     assert mc.reached[3].all()  # the bound enters on every draw
+
+
+def test_bench_gain_change_moves_the_resonance_amplitude(preset):
+    from emva.digital import DigitalLoop
+
+    loop = DigitalLoop(preset, ResonanceLaw.from_params(preset, force=15.0))
+    loop.set_gain(9.0)
+    traj = loop.run(0.01)
+    assert np.abs(traj.controller.u_request).max() == 9.0

@@ -286,6 +286,8 @@ class DigitalLoop:
             raise ParameterError(f"K = {K_new:g} N: expected a finite number >= 0")
         self.control = self.control.with_gain(K_new)
         self.C[DK.C_K] = K_new
+        for name, value in getattr(self.control, "kernel_slots", dict)().items():
+            self.C[getattr(DK, "C_" + name)] = value  # a strategy's gain may live there
 
     def run(self, t_end: float, t_eval: np.ndarray | int | None = None) -> DigitalTrajectory:
         """Advance to ``t_end`` and return what happened since the last call."""

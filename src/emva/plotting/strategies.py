@@ -18,6 +18,7 @@ def plot_strategies(result, path=None):
         y = np.arange(1, t.size + 1) / t.size
         fin = np.isfinite(t)
         ax[0].step(t[fin] * 1e3, y[fin], where="post", color=_COLOURS.get(name),
+                   ls="--" if name == "energy" else "-", lw=2.2 if name == "paper" else 1.2,
                    label=f"{name} ({mc.success()[i]:.0%} meet the spec)")
     ax[0].axvline(result.t_max * 1e3, color="0.5", ls=":", lw=1, label="t_max")
     ax[0].set(xlabel="t_k (ms)", ylabel="fraction of samples entered", ylim=(0, 1.02),
