@@ -284,3 +284,15 @@ def test_bench_gain_change_moves_the_resonance_amplitude(preset):
     loop.set_gain(9.0)
     traj = loop.run(0.01)
     assert np.abs(traj.controller.u_request).max() == 9.0
+
+
+def test_monte_carlo_on_the_bench_uses_the_bench(preset):
+    s = default_strategies(preset)
+    ideal = strategy_monte_carlo(preset, s, samples=2, seed=0, workers=1)
+    bench = strategy_monte_carlo(preset, s, samples=2, seed=0, workers=1, bench=True)
+    assert bench.simulator == "bench" and ideal.simulator == "ideal"
+    # the bench's chain delays the paper's law (about 69 ms against 50 ms nominal),
+    # here one draw past the simulated time: no entry
+    late = np.where(bench.reached[0], bench.t_k[0], np.inf)
+    assert np.all(late > ideal.t_k[0] + 0.01)
+    assert bench.reached[3].all()

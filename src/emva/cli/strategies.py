@@ -36,6 +36,8 @@ def register(sub) -> None:
                    help="Monte Carlo samples per strategy (default 1000)")
     p.add_argument("--detuning-mc", type=_count("--detuning-mc", 0), default=200,
                    help="samples per f_drive/f_n point and per single cause (default 200)")
+    p.add_argument("--bench-mc", action="store_true",
+                   help="run the table's Monte Carlo on the virtual bench (slower)")
     p.add_argument("--seed", type=_count("--seed", 0), default=0, help="random seed")
     p.add_argument("--K", type=positive_float("--K"), help="gain of the paper's and the energy "
                    "law (default control.K)")
@@ -57,14 +59,16 @@ def run(args) -> int:
     plot = check_output_path(args.plot, PLOT_SUFFIXES, "--plot")
     result = compare_strategies(params, samples=args.mc, seed=args.seed,
                                 detuning_samples=args.detuning_mc, K=args.K,
-                                workers=args.workers, scheduler=args.scheduler)
+                                workers=args.workers, scheduler=args.scheduler,
+                                bench_mc=args.bench_mc)
     if plot is not None:
         result.plot(plot)
     data = result.to_dict()
     if args.json:
         print_json(data)
         return 0
-    print(f"{data['samples']} Monte Carlo samples (seed {data['seed']}): friction ±"
+    print(f"{data['samples']} Monte Carlo samples on the {data['monte_carlo_simulator']} "
+          f"(seed {data['seed']}): friction ±"
           f"{params['strategies.mc_friction']:.0%}, k ±{params['strategies.mc_stiffness']:.0%}"
           f", m ±{params['strategies.mc_mass']:.0%}; Imax = {data['imax']:g} A, "
           f"f_n = {data['natural_frequency']:.1f} Hz")

@@ -22,7 +22,7 @@ def plot_strategies(result, path=None):
                    label=f"{name} ({mc.success()[i]:.0%} meet the spec)")
     ax[0].axvline(result.t_max * 1e3, color="0.5", ls=":", lw=1, label="t_max")
     ax[0].set(xlabel="t_k (ms)", ylabel="fraction of samples entered", ylim=(0, 1.02),
-              title=f"Monte Carlo, {mc.samples} samples (ideal loop)")
+              title=f"Monte Carlo, {mc.samples} samples ({mc.simulator})")
     # (b) detuning of the resonance strategy
     d = result.detuning
     tk = np.array([r.t_k if r.reached else np.nan for r in d.nominal])

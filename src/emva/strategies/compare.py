@@ -90,7 +90,7 @@ def uncertainty_distributions(params: Params, only: str | None = None) -> list[D
 
 @dataclass(frozen=True)
 class StrategyMonteCarlo:
-    """Per strategy and sample: spec met, entry, ``t_k`` and strokes (ideal loop)."""
+    """Per strategy and sample: spec met, entry, ``t_k`` and strokes."""
 
     strategies: tuple[str, ...]
     ok: np.ndarray  # (strategies, samples) bool
@@ -99,6 +99,7 @@ class StrategyMonteCarlo:
     strokes: np.ndarray
     seed: int
     rejected: int
+    simulator: str = "ideal"
 
     @property
     def samples(self) -> int:
@@ -114,7 +115,7 @@ class StrategyMonteCarlo:
 
 
 def _mc_chunk(job: tuple) -> tuple[np.ndarray, ...]:
-    sets, strategies, target = job
+    sets, strategies, target, bench = job
     n, m = len(strategies), len(sets)
     ok = np.zeros((n, m), dtype=bool)
     reached = np.zeros((n, m), dtype=bool)
@@ -123,7 +124,8 @@ def _mc_chunk(job: tuple) -> tuple[np.ndarray, ...]:
     for j, p in enumerate(sets):
         plant = Plant.from_params(p)
         for i, s in enumerate(strategies):
-            r = run_strategy(p, s, target=target, samples=2, plant=plant, measure_energy=False)
+            r = run_strategy(p, s, bench=bench, target=target, samples=2, plant=plant,
+                             measure_energy=False)
             ok[i, j], reached[i, j], t_k[i, j], strokes[i, j] = (r.spec_ok, r.reached, r.t_k,
                                                                   r.strokes)
     return ok, reached, t_k, strokes
@@ -139,9 +141,9 @@ def _map(jobs: list, workers: int | None, scheduler: str | None) -> list:
 def strategy_monte_carlo(params: Params, strategies: Sequence[Strategy], *, samples: int = 1000,
                          seed: int = 0, target: str | None = None, workers: int | None = None,
                          scheduler: str | None = None, chunk: int = 25,
-                         only: str | None = None) -> StrategyMonteCarlo:
-    """Every strategy on the same seeded parameter sets (ideal loop); ``only``
-    as in :func:`uncertainty_distributions`."""
+                         only: str | None = None, bench: bool = False) -> StrategyMonteCarlo:
+    """Every strategy on the same seeded parameter sets, on the ideal loop (or
+    the virtual bench with ``bench``); ``only`` as in :func:`uncertainty_distributions`."""
     if samples < 1:
         raise ParameterError(f"samples = {samples}: expected at least 1")
     dists = uncertainty_distributions(params, only)
@@ -150,11 +152,11 @@ def strategy_monte_carlo(params: Params, strategies: Sequence[Strategy], *, samp
     else:
         sets, rejected = [params] * samples, 0
     strategies = list(strategies)
-    jobs = [(sets[i:i + chunk], strategies, target) for i in range(0, samples, chunk)]
+    jobs = [(sets[i:i + chunk], strategies, target, bench) for i in range(0, samples, chunk)]
     parts = _map(jobs, workers, scheduler)
     cat = [np.concatenate([p[k] for p in parts], axis=1) for k in range(4)]
     return StrategyMonteCarlo(tuple(s.name for s in strategies), *cat, seed=seed,
-                              rejected=rejected)
+                              rejected=rejected, simulator="bench" if bench else "ideal")
 
 
 def frequency_spread(params: Params) -> tuple[float, float]:
@@ -344,6 +346,7 @@ class StrategyComparison:
         return {
             "natural_frequency": self.natural_frequency, "imax": self.imax, "t_max": self.t_max,
             "energy_kind": ENERGY_KIND, "samples": mc.samples, "seed": mc.seed,
+            "monte_carlo_simulator": mc.simulator,
             "rejected": mc.rejected, "settings": self.settings,
             "rows": [r.to_dict() for r in self.rows],
             "bound_is_fastest": self.bound_is_fastest, "verdict": self.verdict(),
@@ -361,12 +364,14 @@ def compare_strategies(params: Params, *, samples: int = 1000, seed: int = 0,
                        detuning_samples: int = 200, ratios: Sequence[float] = DEFAULT_RATIOS,
                        front: Sequence[float] | None = None, target: str | None = None,
                        workers: int | None = None, scheduler: str | None = None,
-                       **settings) -> StrategyComparison:
+                       bench_mc: bool = False, **settings) -> StrategyComparison:
     """The whole comparison; ``settings`` go to :func:`default_strategies`
-    (``K``, ``force``, ``ratio``, ``duty``, ``phase``)."""
+    (``K``, ``force``, ``ratio``, ``duty``, ``phase``); ``bench_mc`` runs the
+    table's Monte Carlo on the virtual bench (the detuning and single-cause
+    ones stay on the ideal loop)."""
     strategies = default_strategies(params, target=target, **settings)
     mc = strategy_monte_carlo(params, strategies, samples=samples, seed=seed, target=target,
-                              workers=workers, scheduler=scheduler)
+                              workers=workers, scheduler=scheduler, bench=bench_mc)
     med, p95 = mc.t_k_quantile(0.5), mc.t_k_quantile(0.95)
     plant = Plant.from_params(params)
     rows = []
@@ -388,5 +393,5 @@ def compare_strategies(params: Params, *, samples: int = 1000, seed: int = 0,
     return StrategyComparison(rows, mc, det, fr, attribution, natural_frequency(params),
                               params["magnet.Imax"], params["target.t_max"],
                               frequency_spread(params),
-                              settings={"samples": samples, "seed": seed,
+                              settings={"samples": samples, "seed": seed, "bench_mc": bench_mc,
                                         "detuning_samples": detuning_samples, **settings})
