@@ -444,6 +444,17 @@ def compute_strategies(params: Params, settings: dict) -> SectionOutput:
         "coils makes it stall at 18 A too (docs/strategies.md). Energy: "
         f"{d['energy_kind']}, on the virtual bench.",
     ]
+    if settings.get("bench_samples"):
+        from ..strategies.compare import default_strategies, strategy_monte_carlo
+
+        bmc = strategy_monte_carlo(params, default_strategies(params),
+                                   samples=settings["bench_samples"], seed=0, workers=1,
+                                   bench=True)
+        text.append(
+            f"The same draws on the virtual bench ({bmc.samples} samples): " + ", ".join(
+                f"{n} {x:.1%}" for n, x in zip(bmc.strategies, bmc.success(), strict=True))
+            + " meet the specification: the chain's lag slows the closed loops, not the "
+            "open-loop wave.")
     out = SectionOutput(paragraphs=text)
     res_band = "no entry" if band is None else f"[{band[0]:g}, {band[1]:g}]"
     fr = causes.get("friction", {})
@@ -520,8 +531,8 @@ SECTIONS: list[Section] = [
     Section("strategies", "Key-on strategies compared",
             ("plant", "friction", "impact", "magnet", "control", "target", "coil", "sensor",
              "strategies"), compute_strategies,
-            _quick_full({"samples": 100, "detuning_samples": 40},
-                        {"samples": 1000, "detuning_samples": 200})),
+            _quick_full({"samples": 100, "detuning_samples": 40, "bench_samples": 0},
+                        {"samples": 1000, "detuning_samples": 200, "bench_samples": 200})),
     Section("keyon", "The key-on manoeuvre at the chosen gain (Fig. 19)",
             ("plant", "friction", "impact", "magnet", "control", "target"), compute_keyon,
             _quick_full({}, {})),
