@@ -10,20 +10,25 @@
 * landmarks with brackets: :func:`analyse_orbits` (fold, sliding, Hopf,
   grazing, target entry, regions I-IV, separatrix);
 * all of it per current limit: :func:`bifurcation_analysis`;
-* phase portraits: :func:`phase_portraits`.
+* phase portraits: :func:`phase_portraits`;
+* scenarios (:class:`Scenario`) and the brute-force judge :func:`classify_gain`;
+* the design atlas: :func:`design_atlas` (landmarks continued in a second
+  parameter, band, robust gain, codimension-two points) and
+  :func:`brute_force_map` (resumable Parquet store).
 
 Tasks run through a runner (:func:`make_runner`): local processes by default,
 dask.distributed with a scheduler address.
 """
 
+from .atlas import CURVES, AtlasOptions, AtlasResult, LandmarkCurve, design_atlas
+from .atlas_map import AtlasMap, brute_force_map
+from .brute import BruteOptions, CellClass, classify_gain
 from .continuation import BranchEnd, ContinuationOptions, CycleBranch, continue_cycles
 from .cycles import Cycle, CycleNotFound, find_cycle
 from .describing import (
                          DescribingFunctionCycle,
                          DescribingFunctionEstimate,
-                         KeyOnFrictionNonlinearity,
                          describing_function_estimate,
-                         plant_transfer_function,
 )
 from .equilibria import EquilibriumCheck, EquilibriumSet, check_equilibrium_set, equilibrium_set
 from .landmarks import Landmark, Region
@@ -31,12 +36,17 @@ from .orbits import OrbitAnalysis, OrbitOptions, analyse_orbits
 from .parallel import DaskRunner, LocalRunner, SerialRunner, make_runner
 from .portrait import PhasePortrait, PortraitOrbit, phase_portraits
 from .returnmap import Crossing, ReturnMap, ReturnPoint
+from .scenario import BranchReading, Scenario
+from .second import SecondParameter
 from .separatrix import Separatrix, edge_orbit
 from .study import BifurcationDiagram, BifurcationStudy, bifurcation_analysis
 from .sweep import ChainResult, SweepOptions, SweepResult, run_chain, sweep
 from .table import PoincareTable
 
 __all__ = [
+    "CURVES", "AtlasMap", "AtlasOptions", "AtlasResult", "BranchReading", "BruteOptions",
+    "CellClass", "LandmarkCurve", "Scenario", "SecondParameter", "brute_force_map",
+    "classify_gain", "design_atlas",
     "BifurcationDiagram", "BifurcationStudy", "BranchEnd", "ChainResult", "ContinuationOptions",
     "Crossing", "Cycle", "CycleBranch", "CycleNotFound", "DaskRunner",
     "DescribingFunctionCycle", "DescribingFunctionEstimate", "EquilibriumCheck",
@@ -47,3 +57,12 @@ __all__ = [
     "describing_function_estimate", "edge_orbit", "equilibrium_set", "find_cycle",
     "make_runner", "phase_portraits", "plant_transfer_function", "run_chain", "sweep",
 ]
+
+
+def __getattr__(name: str):
+    # python-control takes seconds to import: its objects load on first use
+    if name in ("KeyOnFrictionNonlinearity", "plant_transfer_function"):
+        from . import describing_control
+
+        return getattr(describing_control, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
