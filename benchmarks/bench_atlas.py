@@ -28,9 +28,10 @@ import time
 import numpy as np
 
 import emva
-from emva.bifurcation import LocalRunner, OrbitOptions, analyse_orbits
+from emva.bifurcation import OrbitOptions, analyse_orbits
 from emva.bifurcation.atlas import AtlasOptions, _condition, _Valve, design_atlas
 from emva.bifurcation.second import SecondParameter
+from emva.runner import LocalRunner
 
 GOAL_SECONDS = 30.0
 K_TOL = 2e-2

@@ -8,11 +8,12 @@ import numpy as np
 import pytest
 
 from emva import load_params
-from emva.bifurcation import LocalRunner, OrbitOptions, analyse_orbits
+from emva.bifurcation import OrbitOptions, analyse_orbits
 from emva.bifurcation.atlas import AtlasOptions, design_atlas, regions_at
 from emva.bifurcation.atlas_map import brute_force_map
 from emva.bifurcation.second import SecondParameter
 from emva.cli import main
+from emva.runner import LocalRunner
 
 REGION_CURVES = ("fold", "sliding", "hopf", "grazing")
 
@@ -146,7 +147,7 @@ def test_curve_points_match_the_one_parameter_analysis(params):
 
 def test_map_and_curves_on_dask_match_local(params, tmp_path):
     distributed = pytest.importorskip("distributed")
-    from emva.bifurcation import make_runner
+    from emva.runner import make_runner
 
     ps, ks = [0.9, 1.1], [4.0, 15.0, 25.0]
     serial = brute_force_map(params, "friction.scale", ps, ks)

@@ -38,7 +38,7 @@ DEFAULT_RATIOS = tuple(np.round(np.linspace(0.8, 1.2, 21), 6))
 
 def _runner(workers: int | None, scheduler: str | None):
     """Where the chunks run (the one place that picks the parallel runner)."""
-    from ..bifurcation.parallel import make_runner
+    from ..runner import make_runner
 
     return make_runner(workers, scheduler)
 
@@ -135,7 +135,7 @@ def _map(jobs: list, workers: int | None, scheduler: str | None) -> list:
     if workers == 1 and scheduler is None:
         return [_mc_chunk(j) for j in jobs]
     with _runner(workers, scheduler) as runner:
-        return runner.map(_mc_chunk, jobs)
+        return runner.map(_mc_chunk, jobs, stage="strategies")
 
 
 def strategy_monte_carlo(params: Params, strategies: Sequence[Strategy], *, samples: int = 1000,
