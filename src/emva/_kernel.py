@@ -102,6 +102,10 @@ from ._layout import (
     C_KICK_N,
     C_KICK_T,
     C_LAW,
+    C_WAVE_DUTY,
+    C_WAVE_F,
+    C_WAVE_FREQ,
+    C_WAVE_PHASE,
     EV_DZ_IN,
     EV_DZ_OUT,
     EV_ENERGY,
@@ -123,6 +127,7 @@ from ._layout import (
     I_XK,
     LAW_ENERGY,
     LAW_NONE,
+    LAW_RESONANCE,
     O_ATOL_V,
     O_ATOL_X,
     O_EVENT_TOL,
@@ -158,6 +163,7 @@ from ._layout import (
     T_ON,
     T_TERMINAL,
 )
+from ._strategy_laws import square_wave, square_wave_next_switch
 
 # -- slots of this plant beyond the core's (emva._core, rule 1) ----------------------
 C_SATURATE = C_CORE_SIZE
@@ -207,6 +213,8 @@ def u_request(C, phase, t, s, dz, eside):
             sign = -sign
         return sign * C[C_KICK_F]
     law = int(C[C_LAW])
+    if law == LAW_RESONANCE:  # strategy hook: open loop, whatever the motion
+        return square_wave(t, C[C_WAVE_F], C[C_WAVE_FREQ], C[C_WAVE_DUTY], C[C_WAVE_PHASE])
     if law == LAW_NONE or dz == 1 or s == 0:
         return 0.0
     u = C[C_K] * s
@@ -495,6 +503,12 @@ def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out, 
                 t_next = t_end
         else:
             t_next = t_end
+            if law == LAW_RESONANCE and phase == PH_KEYON:
+                # strategy hook: the switching instants of the wave are time events
+                t_sw = square_wave_next_switch(t, C[C_WAVE_FREQ], C[C_WAVE_DUTY],
+                                               C[C_WAVE_PHASE])
+                if t_sw < t_next:
+                    t_next = t_sw
 
         if s == 0:
             # at rest: nothing changes before the next time event
@@ -507,7 +521,7 @@ def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out, 
                 if phase == PH_CATCH:
                     out[i, OUT_U] = u_applied(P, C, bound, catch, phase, t_out[i], x, 0.0,
                                               1, 0, -1, 0)
-                elif phase == PH_KICK:
+                elif phase == PH_KICK or law == LAW_RESONANCE:
                     ur0 = u_request(C, phase, t_out[i], 0, 0, -1)
                     out[i, OUT_U] = u_applied(P, C, bound, catch, phase, t_out[i], x, 0.0,
                                               0, 0, -1, saturated(P, C, bound, ur0, x))

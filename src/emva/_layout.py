@@ -14,9 +14,13 @@ T_SIZE = 5
 # control: the slots every plant reads; a plant appends its own from C_CORE_SIZE
 (C_LAW, C_K, C_EPS, C_ESTAR, C_KICK_T, C_KICK_F, C_KICK_DIR, C_KICK_N, C_CATCH,
  C_CATCH_DIR) = range(10)
-C_CORE_SIZE = 10
-LAW_NONE, LAW_PAPER, LAW_ENERGY = 0, 1, 2
-LAW_CODES = {"none": LAW_NONE, "paper": LAW_PAPER, "energy": LAW_ENERGY}
+# strategy hook: the open-loop square wave of LAW_RESONANCE (emva._strategy_laws)
+C_WAVE_F, C_WAVE_FREQ, C_WAVE_DUTY, C_WAVE_PHASE = range(10, 14)
+C_CORE_SIZE = 14
+LAW_NONE, LAW_PAPER, LAW_ENERGY, LAW_RESONANCE = 0, 1, 2, 3
+# the current-limit bound of emva.strategies runs on the energy law's code
+LAW_CODES = {"none": LAW_NONE, "paper": LAW_PAPER, "energy": LAW_ENERGY,
+             "bound": LAW_ENERGY, "resonance": LAW_RESONANCE}
 
 (O_RTOL, O_ATOL_X, O_ATOL_V, O_ATOL_I, O_HMAX, O_H0, O_MAX_STEPS, O_MAX_EVENTS, O_EVENT_TOL,
  O_ZENO_V, O_STOP_WHEN_HELD) = range(11)

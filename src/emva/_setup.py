@@ -93,6 +93,9 @@ def pack_control(params: Params, control: KeyOnLaw, *, eps: float, stop: str,
         c[core.C_KICK_F] = kick.force
         c[core.C_KICK_DIR] = 1.0 if kick.direction == "open" else -1.0
         c[core.C_KICK_N] = kick.pulses
+    # strategy hook: slots a law of emva.strategies sets itself, by layout name
+    for name, value in getattr(control, "kernel_slots", dict)().items():
+        c[getattr(core, "C_" + name)] = value
     if catch is not None:
         c[core.C_CATCH] = 1.0
         c[core.C_CATCH_DIR] = 1.0 if catch.stop == "open" else -1.0

@@ -62,6 +62,7 @@ from .. import _core as core
 from .. import _layout as L
 from .._curve import curve_eval
 from .._kernel import friction_moving
+from .._strategy_laws import square_wave
 
 # -- slots of this plant (the core's first: emva._core, rule 1) ------------------------
 # coil / actuator
@@ -395,8 +396,11 @@ def measure(P, S, z, noise_k):
 
 
 @nb.njit(cache=True)
-def law_force(P, C, xhat, vhat):
+def law_force(P, C, t, xhat, vhat):
     law = int(C[L.C_LAW])
+    if law == L.LAW_RESONANCE:  # strategy hook: open loop, read at the sample instant
+        return square_wave(t, C[L.C_WAVE_F], C[L.C_WAVE_FREQ], C[L.C_WAVE_DUTY],
+                           C[L.C_WAVE_PHASE])
     if law == L.LAW_NONE or abs(vhat) <= C[L.C_EPS]:
         return 0.0
     u = C[L.C_K] if vhat > 0.0 else -C[L.C_K]
@@ -519,7 +523,7 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
                     if t - kick_t0 >= C[L.C_KICK_T] - 1e-15:
                         u_req = -u_req
                 else:
-                    u_req = law_force(P, C, xhat, vhat)
+                    u_req = law_force(P, C, t, xhat, vhat)
                 iref_u = 0.0
                 iref_l = 0.0
                 if u_req > 0.0:
