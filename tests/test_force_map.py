@@ -65,7 +65,9 @@ def test_full_coil_force_trajectory_matches_the_law(force_map_csv: Path) -> None
     b = emva.simulate(tabulated(params, force_map_csv), bounce_law(), t_end=KICK_T + 5e-4)
     assert a.events.kind == b.events.kind
     ia, ib = a.events.of_kind("impact"), b.events.of_kind("impact")
-    assert len(ia) > 10
+    # the accumulation is summed once three impacts show its series (9 impacts; 21,
+    # down to zeno_v, when only the zeno_v rule summed it)
+    assert len(ia) >= 5
     np.testing.assert_allclose(ib.v, ia.v, rtol=1e-4, atol=1e-9)
     np.testing.assert_allclose(ib.t, ia.t, rtol=0, atol=1e-6)
     assert b.final == pytest.approx(a.final, rel=1e-4, abs=1e-9)
