@@ -189,9 +189,8 @@ def test_params_show_toml_reloads_to_the_same_set(tmp_path: Path,
 def test_preset_and_file_are_exclusive(capsys: pytest.CaptureFixture[str],
                                        tmp_path: Path) -> None:
     path = write_toml(tmp_path / "ok.toml", preset_raw())
-    with pytest.raises(SystemExit) as exc:
-        cli_main(["params", "show", "--preset", "dibernardo2012", "--params", str(path)])
-    assert exc.value.code == 2
+    # a usage error: main returns the status like every other bad input
+    assert cli_main(["params", "show", "--preset", "dibernardo2012", "--params", str(path)]) == 2
     assert len(capsys.readouterr().err.strip().splitlines()) == 1
 
 

@@ -95,11 +95,9 @@ def test_cli_sensitivity(tmp_path, capsys):
     assert set(d["together"]) >= {"names", "index_percent"}
     assert fig.stat().st_size > 10_000
     assert table.read_text().splitlines()[0] == "delta,m,k,Fc,Fs,vs,b"
-    with pytest.raises(SystemExit) as exc:
-        main(["sensitivity", "--steps", "4"])
-    assert exc.value.code == 2
+    assert main(["sensitivity", "--steps", "4"]) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "--steps: expected an odd integer" in err
+    assert err.count("\n") == 1 and "--steps: 4: expected an odd whole number" in err
     code = main(["sensitivity", "--names", "Fc,b", "--together", "Fc", "--steps", "3"])
     out = capsys.readouterr().out
     assert code == 0 and "ranking: b > Fc" in out

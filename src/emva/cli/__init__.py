@@ -9,19 +9,33 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import pkgutil
+import re
 import sys
 
 from ..errors import EmvaInputError
 
-__all__ = ["main"]
+__all__ = ["build_parser", "main"]
+
+_NEGATIVE_NUMBER = re.compile(
+    r"^-(?:\d+\.?\d*(?:[eE][-+]?\d+)?|\.\d+(?:[eE][-+]?\d+)?|inf(?:inity)?|nan)$", re.I)
 
 
 class _Parser(argparse.ArgumentParser):
-    """Usage errors as one line and exit status 2, like every other bad input."""
+    """Usage errors as one line and exit status 2, like every other bad input.
+
+    Any word that reads as a negative number (``-1e-3``, ``-.5``, ``-inf``) is a
+    value, not an option: argparse's own test knows only ``-1`` and ``-1.5``.
+    No option of emva starts with ``-`` and a digit, so nothing is ambiguous.
+    """
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = _NEGATIVE_NUMBER
 
     def error(self, message: str):  # type: ignore[override]
-        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+        self.exit(2, f"emva: error: {message} (see {self.prog} --help)\n")
 
 
 def _command_names() -> list[str]:
@@ -48,9 +62,20 @@ def main(argv: list[str] | None = None) -> int:
     # the first word names the subcommand: import only its module
     first = next((a for a in args_in if not a.startswith("-")), None)
     parser = build_parser(first if first in _command_names() else None)
-    args = parser.parse_args(args_in)
+    try:
+        args = parser.parse_args(args_in)
+    except SystemExit as exc:  # a usage error (one line, already printed), --help, --version
+        return int(exc.code or 0)
     try:
         code = args.func(args)
+        sys.stdout.flush()  # a closed pipe shows here, inside the handler below
+    except BrokenPipeError:
+        # The reader left (``emva simulate --json | head -1``): stop quietly. As the
+        # Python docs advise, point stdout at devnull so the flush at exit cannot
+        # fail again; the status is the shell's for a process ended by SIGPIPE.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 128 + 13
     except EmvaInputError as exc:
         print(f"emva: error: {exc}", file=sys.stderr)
         return 2

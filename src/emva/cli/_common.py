@@ -13,23 +13,44 @@ import numpy as np
 
 from ..errors import EmvaInputError
 from ..params import Params, load_params
+from ._types import Address, Count, InputFile, Number, OutputFile, Override, Text
 
 
 def add_param_args(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("parameters")
     src = g.add_mutually_exclusive_group()
-    src.add_argument("--preset", metavar="NAME", help="shipped parameter set "
-                     "(default dibernardo2012; see `emva params list`)")
-    src.add_argument("--params", metavar="FILE", help="parameter file (TOML, SI units)")
+    src.add_argument("--preset", metavar="NAME", type=Text("a preset name"),
+                     help="shipped parameter set (default dibernardo2012; see `emva params "
+                     "list`)")
+    src.add_argument("--params", metavar="FILE", type=InputFile("a parameter file"),
+                     help="parameter file (TOML, SI units)")
     g.add_argument("--set", metavar="SECTION.KEY=VALUE", action="append", default=[],
-                   dest="overrides", help="override one value, e.g. --set friction.Fc=3.5 "
-                   "(repeatable)")
+                   dest="overrides", type=Override(),
+                   help="override one value, e.g. --set friction.Fc=3.5 (repeatable)")
 
 
 def add_output_args(p: argparse.ArgumentParser, plot: bool = True) -> None:
     p.add_argument("--json", action="store_true", help="print the result as JSON on stdout")
     if plot:
-        p.add_argument("--plot", metavar="FILE", help="write the figure (PNG, SVG or PDF)")
+        p.add_argument("--plot", metavar="FILE", type=OutputFile(PLOT_SUFFIXES),
+                       help="write the figure (PNG, SVG or PDF)")
+
+
+# The parallel options, defined once for every command that runs work in parallel.
+WORKERS = Count(1, 1024, "processes")
+SCHEDULER = Address()
+
+
+def add_parallel_args(p: argparse.ArgumentParser, *, scheduler: bool = True,
+                      default_workers: int | None = None) -> None:
+    g = p.add_argument_group("parallel")
+    g.add_argument("--workers", type=WORKERS, metavar="N", default=default_workers,
+                   help="local processes (default: "
+                   + ("every core" if default_workers is None else str(default_workers))
+                   + "; 1 runs in this process)")
+    if scheduler:
+        g.add_argument("--scheduler", metavar="ADDRESS", type=SCHEDULER,
+                       help="run the tasks on a dask.distributed cluster, e.g. tcp://host:8786")
 
 
 def params_from_args(args: argparse.Namespace) -> Params:
@@ -55,40 +76,33 @@ def print_json(obj: Any) -> None:
     sys.stdout.write("\n")
 
 
-def check_output_path(path: str | None, suffixes: tuple[str, ...], what: str) -> Path | None:
-    """Refuse an unusable output path before any work starts."""
-    if path is None:
-        return None
-    p = Path(path)
-    if p.suffix.lower() not in suffixes:
-        raise EmvaInputError(f"{what} {path}: expected a file ending in {', '.join(suffixes)}")
-    if not p.parent.exists():
-        raise EmvaInputError(f"{what} {path}: folder {p.parent} does not exist")
-    return p
-
-
 PLOT_SUFFIXES = (".png", ".svg", ".pdf")
 
-
-def positive_float(name: str):
-    def parse(text: str) -> float:
-        try:
-            value = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name}: expected a number, got {text!r}") from None
-        if not math.isfinite(value) or value < 0:
-            raise argparse.ArgumentTypeError(f"{name}: expected a finite number >= 0")
-        return value
-    return parse
+# Domains shared by several commands (one definition each).
+GAIN = Number("N", 0.0, 1000.0)  # beyond the coil forces a larger gain only saturates
+CURRENT = Number("A", 0.0, 1000.0, lo_open=True)
+FRACTION = Number("", 0.0, 1.0, lo_open=True, hi_open=True)
+SEED = Count(0, 2**32 - 1, "seed")
 
 
-def finite_float(name: str):
-    def parse(text: str) -> float:
-        try:
-            value = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name}: expected a number, got {text!r}") from None
-        if not math.isfinite(value):
-            raise argparse.ArgumentTypeError(f"{name}: expected a finite number")
-        return value
-    return parse
+# -- older helpers, kept for command modules written against them ----------
+def positive_float(name: str) -> Number:
+    """A finite number >= 0 (no unit); prefer a :class:`Number` with its range and unit."""
+    return Number("", 0.0, 1e12)
+
+
+def finite_float(name: str) -> Number:
+    """A finite number; prefer a :class:`Number` with its range and unit."""
+    return Number("", -1e12, 1e12)
+
+
+def check_output_path(path: str | Path | None, suffixes: tuple[str, ...],
+                      what: str) -> Path | None:
+    """Refuse an unusable output path before any work starts (prefer an
+    :class:`OutputFile` option type, which does this while parsing)."""
+    if path is None:
+        return None
+    try:
+        return OutputFile(suffixes)(str(path))
+    except argparse.ArgumentTypeError as exc:
+        raise EmvaInputError(f"{what}: {exc}") from None

@@ -1,28 +1,20 @@
-"""Writing results only after success, each file replaced atomically."""
+"""Writing results only after success, each file replaced atomically.
+
+Kept for command modules written against it; new code uses
+:func:`emva._files.atomic_output` directly.
+"""
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable
 from pathlib import Path
 
-from ..identification.data import write_atomic
+from .._files import atomic_output, write_text_atomic
 
 __all__ = ["save_atomic", "write_text_atomic"]
 
 
 def save_atomic(path: Path, draw: Callable[[Path], object]) -> None:
-    """``draw(tmp)`` writes a file of the same suffix; it then replaces ``path``.
-
-    An existing ``path`` is left as it was if drawing fails.
-    """
-    tmp = path.with_name(f".{path.stem}.partial{path.suffix}")
-    try:
+    """``draw(tmp)`` writes a file of the same suffix; it then replaces ``path``."""
+    with atomic_output(path) as tmp:
         draw(tmp)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
-
-
-def write_text_atomic(path: Path, text: str) -> None:
-    write_atomic(path, text)

@@ -2,41 +2,20 @@
 
 from __future__ import annotations
 
-import argparse
-
+from .._files import atomic_output
 from ..bifurcation import OrbitOptions, SweepOptions, bifurcation_analysis, make_runner
 from ..digital import compare_diagrams
 from ..errors import EmvaInputError
 from ._common import (
-    PLOT_SUFFIXES,
+    CURRENT,
+    GAIN,
     add_output_args,
+    add_parallel_args,
     add_param_args,
-    check_output_path,
     params_from_args,
-    positive_float,
     print_json,
 )
-
-
-def positive_int(name: str):
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name}: expected a whole number, got {text!r}") \
-                from None
-        if value < 1:
-            raise argparse.ArgumentTypeError(f"{name}: expected at least 1")
-        return value
-    return parse
-
-
-def add_parallel_args(p: argparse.ArgumentParser) -> None:
-    g = p.add_argument_group("parallel")
-    g.add_argument("--workers", type=positive_int("--workers"), metavar="N",
-                   help="local processes (default: every core; 1 runs in this process)")
-    g.add_argument("--scheduler", metavar="ADDRESS",
-                   help="run the tasks on a dask.distributed cluster, e.g. tcp://host:8786")
+from ._types import AtMost, Count, Number, OutputFile, grid_size
 
 
 def register(sub) -> None:
@@ -49,20 +28,21 @@ def register(sub) -> None:
         "I-IV), each with its bracketing interval and method.")
     add_param_args(p)
     g = p.add_argument_group("sweep")
-    g.add_argument("--kmin", type=positive_float("--kmin"), default=0.0, metavar="N")
-    g.add_argument("--kmax", type=positive_float("--kmax"), default=30.0, metavar="N")
-    g.add_argument("--dk", type=positive_float("--dk"), default=0.05, metavar="N",
-                   help="gain step of the sweeps (default 0.05 N)")
+    g.add_argument("--kmin", type=GAIN, default=0.0, metavar="N")
+    g.add_argument("--kmax", type=GAIN, default=30.0, metavar="N")
+    g.add_argument("--dk", type=Number("N", 0.0, 100.0, lo_open=True), default=0.05,
+                   metavar="N", help="gain step of the sweeps (default 0.05 N; at most "
+                   "20000 gains per sweep)")
     g.add_argument("--direction", choices=("forward", "backward", "both"), default="both")
-    g.add_argument("--imax", type=positive_float("--imax"), nargs="+", metavar="A",
+    g.add_argument("--imax", type=CURRENT, nargs="+", metavar="A", action=AtMost, max_items=20,
                    help="current limits (default magnet.Imax); several give Table III")
-    g.add_argument("--transient", type=positive_float("--transient"), default=0.3,
+    g.add_argument("--transient", type=Number("s", 0.0, 10.0), default=0.3,
                    metavar="S", help="discarded time of each run (default 0.3 s)")
-    g.add_argument("--samples", type=positive_int("--samples"), default=40,
+    g.add_argument("--samples", type=Count(1, 10_000, "points"), default=40,
                    help="Poincaré points kept per gain (default 40)")
     g.add_argument("--no-sweep", action="store_true",
                    help="return map and landmarks only, no brute force")
-    g.add_argument("--tol", type=positive_float("--tol"), default=1e-5, metavar="N",
+    g.add_argument("--tol", type=Number("N", 0.0, 1.0, lo_open=True), default=1e-5, metavar="N",
                    help="width of the landmark brackets (default 1e-5 N)")
     g.add_argument("--digital", action="store_true",
                    help="also sweep through the digital bench ([sensor], [coil]; "
@@ -70,27 +50,23 @@ def register(sub) -> None:
                    "--plot FILE also FILE-digital-<Imax>A with the bench over the ideal "
                    "diagram (Fig. 15)")
     add_parallel_args(p)
-    p.add_argument("--out", metavar="FILE", help="Poincaré points as a tidy table "
+    p.add_argument("--out", metavar="FILE", type=OutputFile((".csv", ".parquet")),
+                   help="Poincaré points as a tidy table "
                    "(imax, direction, K, kind, x, v, t): .csv or .parquet")
-    p.add_argument("--table-iii", metavar="FILE.csv",
+    p.add_argument("--table-iii", metavar="FILE.csv", type=OutputFile((".csv",)),
                    help="landmarks and regions per current limit as CSV (Table III)")
     add_output_args(p)
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
-    params = params_from_args(args)
-    plot = check_output_path(args.plot, PLOT_SUFFIXES, "--plot")
-    out = check_output_path(args.out, (".csv", ".parquet"), "--out")
-    table3 = check_output_path(args.table_iii, (".csv",), "--table-iii")
+    plot, out, table3 = args.plot, args.out, args.table_iii
     if out is not None and args.no_sweep:
         raise EmvaInputError("--out writes the sweep's points: drop --no-sweep")
     if args.digital and args.no_sweep:
         raise EmvaInputError("--digital compares brute-force sweeps: drop --no-sweep")
-    if args.dk <= 0:
-        raise EmvaInputError("--dk 0: expected a gain step > 0 N")
-    if args.kmax <= args.kmin:
-        raise EmvaInputError(f"--kmax {args.kmax:g} must exceed --kmin {args.kmin:g}")
+    grid_size(args.kmin, args.kmax, args.dk)
+    params = params_from_args(args)
     directions = ("forward", "backward") if args.direction == "both" else (args.direction,)
     sweep = None if args.no_sweep else SweepOptions(
         kmin=args.kmin, kmax=args.kmax, dk=args.dk, transient=args.transient,
@@ -102,19 +78,25 @@ def run(args) -> int:
     bench = [compare_diagrams(d.params, d.table, directions, sweep, imax=d.imax)
              for d in study.diagrams] if args.digital else []
     if out is not None:
-        study.write(out)
+        with atomic_output(out) as tmp:
+            study.write(tmp)
         for b in bench:
-            b.table.write(out.with_name(f"{out.stem}-digital-{b.imax:g}A{out.suffix}"))
+            with atomic_output(out.with_name(f"{out.stem}-digital-{b.imax:g}A{out.suffix}")) \
+                    as tmp:
+                b.table.write(tmp)
     if table3 is not None:
-        study.write_table_iii(table3)
+        with atomic_output(table3) as tmp:
+            study.write_table_iii(tmp)
     if plot is not None:
-        study.plot(plot)
+        with atomic_output(plot) as tmp:
+            study.plot(tmp)
         if bench:
             from ..plotting.digital import plot_diagram_comparison
 
             for b in bench:
                 bench_plot = plot.with_name(f"{plot.stem}-digital-{b.imax:g}A{plot.suffix}")
-                plot_diagram_comparison(study.table, b, bench_plot)
+                with atomic_output(bench_plot) as tmp:
+                    plot_diagram_comparison(study.table, b, tmp)
                 if not args.json:
                     print(f"figure (Fig. 15, bench over ideal): {bench_plot}")
     if args.json:

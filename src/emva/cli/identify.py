@@ -2,41 +2,19 @@
 
 from __future__ import annotations
 
-import argparse
-
+from .._files import atomic_output, write_text_atomic
 from ..identification import FitOptions, GAOptions, identify, load_free, load_onset
 from ._common import (
+    FRACTION,
     PLOT_SUFFIXES,
+    SEED,
     add_output_args,
+    add_parallel_args,
     add_param_args,
-    check_output_path,
     params_from_args,
     print_json,
 )
-from ._outputs import save_atomic, write_text_atomic
-
-
-def _int_at_least(name: str, lo: int):
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") \
-                from None
-        if value < lo:
-            raise argparse.ArgumentTypeError(f"expected an integer >= {lo}")
-        return value
-    return parse
-
-
-def _fraction(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not 0 < value < 1:
-        raise argparse.ArgumentTypeError("expected a fraction in (0, 1), e.g. 0.5")
-    return value
+from ._types import Count, InputFile, NameList, OutputFile, refuse_together
 
 
 def register(sub) -> None:
@@ -48,52 +26,61 @@ def register(sub) -> None:
         "Genetic algorithm over base * [1 - bounds, 1 + bounds], then Levenberg-Marquardt on "
         "J = integral of (x_model - x_exp)^2 dt; standard errors, correlations and profiles "
         "of J tell which parameters the data determine.")
-    p.add_argument("data", metavar="DATA.csv", help="free-response record")
+    p.add_argument("data", metavar="DATA.csv", type=InputFile("a free-response record"),
+                   help="free-response record")
     add_param_args(p)
-    p.add_argument("--fit", default="Fc,Fs,vs,b", metavar="NAMES",
+    p.add_argument("--fit", default="Fc,Fs,vs,b", metavar="NAMES", type=NameList("parameters"),
                    help="comma-separated parameters to fit (default Fc,Fs,vs,b; dotted names "
                    "such as plant.m also work)")
-    p.add_argument("--onset", metavar="ONSET.csv",
+    p.add_argument("--onset", metavar="ONSET.csv", type=InputFile("an onset-test record"),
                    help="onset-test record, fitted jointly (determines Fs)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the genetic algorithm")
-    p.add_argument("--bounds", type=_fraction, default=0.5,
+    p.add_argument("--seed", type=SEED, default=0, help="seed of the genetic algorithm")
+    p.add_argument("--bounds", type=FRACTION, default=0.5,
                    help="search range as a fraction of the base values (default 0.5)")
-    p.add_argument("--population", type=_int_at_least("--population", 4), default=32)
-    p.add_argument("--generations", type=_int_at_least("--generations", 1), default=25)
+    p.add_argument("--population", type=Count(4, 10_000, "individuals"),
+                   help="genetic algorithm population (default 32)")
+    p.add_argument("--generations", type=Count(1, 10_000, "generations"),
+                   help="genetic algorithm generations (default 25)")
     p.add_argument("--no-ga", action="store_true",
-                   help="skip the genetic algorithm: Levenberg-Marquardt from the base set")
-    p.add_argument("--workers", type=_int_at_least("--workers", 1), default=2,
-                   help="processes for the model runs (default 2)")
-    p.add_argument("--profile-points", type=_int_at_least("--profile-points", 0), default=9,
+                   help="skip the genetic algorithm: Levenberg-Marquardt from the base set "
+                   "(refuses --population and --generations)")
+    add_parallel_args(p, scheduler=False, default_workers=2)
+    p.add_argument("--profile-points", type=Count(0, 1000, "points"), default=9,
                    help="grid of each profile of J (0: no profiles)")
-    p.add_argument("--out", metavar="FITTED.toml", help="write the complete fitted set")
-    p.add_argument("--table", metavar="FILE.csv", help="write the fitted table as CSV")
-    p.add_argument("--profiles-plot", metavar="FILE.png", help="write the profiles of J")
+    p.add_argument("--out", metavar="FITTED.toml", type=OutputFile((".toml",)),
+                   help="write the complete fitted set")
+    p.add_argument("--table", metavar="FILE.csv", type=OutputFile((".csv",)),
+                   help="write the fitted table as CSV")
+    p.add_argument("--profiles-plot", metavar="FILE.png", type=OutputFile(PLOT_SUFFIXES),
+                   help="write the profiles of J")
     add_output_args(p)
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
+    refuse_together(args, "--no-ga", ("--population", "--generations"),
+                    "without the genetic algorithm there is no population")
+    out, table, plot, prof_plot = args.out, args.table, args.plot, args.profiles_plot
     base = params_from_args(args)
-    out = check_output_path(args.out, (".toml",), "--out")
-    table = check_output_path(args.table, (".csv",), "--table")
-    plot = check_output_path(args.plot, PLOT_SUFFIXES, "--plot")
-    prof_plot = check_output_path(args.profiles_plot, PLOT_SUFFIXES, "--profiles-plot")
     free = load_free(args.data)
     onset = load_onset(args.onset) if args.onset else None
-    ga = None if args.no_ga else GAOptions(population=args.population,
-                                           generations=args.generations,
-                                           parents=max(2, args.population // 3))
+    population = 32 if args.population is None else args.population
+    generations = 25 if args.generations is None else args.generations
+    ga = None if args.no_ga else GAOptions(population=population, generations=generations,
+                                           parents=max(2, population // 3))
     opts = FitOptions(bounds=args.bounds, ga=ga, workers=args.workers,
                       profile_points=args.profile_points)
     result = identify(free, base, args.fit.split(","), onset=onset, options=opts,
                       seed=args.seed)
     if plot is not None:
-        save_atomic(plot, result.plot)
+        with atomic_output(plot) as tmp:
+            result.plot(tmp)
     if prof_plot is not None:
-        save_atomic(prof_plot, result.plot_profiles)
+        with atomic_output(prof_plot) as tmp:
+            result.plot_profiles(tmp)
     if table is not None:
-        result.to_csv(table)
+        with atomic_output(table) as tmp:
+            result.to_csv(tmp)
     if out is not None:
         write_text_atomic(out, result.to_toml())
     if args.json:

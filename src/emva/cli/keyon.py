@@ -2,17 +2,19 @@
 
 from __future__ import annotations
 
+from .._files import atomic_output
 from ..digital import digital_keyon_many
 from ..keyon import PAPER_EXPERIMENT, keyon_many
 from ._common import (
-    PLOT_SUFFIXES,
+    CURRENT,
+    GAIN,
     add_output_args,
+    add_parallel_args,
     add_param_args,
-    check_output_path,
     params_from_args,
-    positive_float,
     print_json,
 )
+from ._types import AtMost
 
 
 def register(sub) -> None:
@@ -22,16 +24,16 @@ def register(sub) -> None:
         "energy-based key-on law, check t_n <= t_k <= t_max and the coil currents, then "
         "catch it on the stop.")
     add_param_args(p)
-    p.add_argument("--K", type=positive_float("--K"), nargs="+", metavar="N",
-                   help="control gain(s) (N); several gains run in parallel")
+    p.add_argument("--K", type=GAIN, nargs="+", metavar="N", action=AtMost, max_items=1000,
+                   help="control gain(s) (N), at most 1000; several gains run in parallel")
     p.add_argument("--target", choices=("open", "closed"), help="target stop "
                    "(default target.stop)")
     p.add_argument("--law", choices=("paper", "energy"), help="control law "
                    "(default control.law)")
-    p.add_argument("--imax", type=positive_float("--imax"), metavar="A",
+    p.add_argument("--imax", type=CURRENT, metavar="A",
                    help="current limit (A), default magnet.Imax")
     p.add_argument("--no-catch", action="store_true", help="stop at the target entry")
-    p.add_argument("--workers", type=int, default=None, help="parallel processes")
+    add_parallel_args(p, scheduler=False)
     p.add_argument("--digital", action="store_true", help="also run each gain through the "
                    "digital bench ([sensor], [coil]: sampled loop, sensor, estimator, dead "
                    "zone, hysteresis coils; docs/digital.md) and show both in one table")
@@ -43,7 +45,7 @@ def run(args) -> int:
     params = params_from_args(args)
     if args.imax is not None:
         params = params.replace({"magnet.Imax": args.imax})
-    plot = check_output_path(args.plot, PLOT_SUFFIXES, "--plot")
+    plot = args.plot
     gains = args.K if args.K else [params["control.K"]]
     results = keyon_many(params, gains, target=args.target, law=args.law,
                          catch=not args.no_catch, workers=args.workers,
@@ -55,7 +57,8 @@ def run(args) -> int:
         results = [r for pair in zip(results, bench, strict=True) for r in pair]
         chains = ["ideal", "digital"] * len(bench)
     if plot is not None:
-        results[-1].plot(plot)
+        with atomic_output(plot) as tmp:
+            results[-1].plot(tmp)
     if args.json:
         rows = [r.to_dict() | ({"chain": c} if args.digital else {})
                 for r, c in zip(results, chains, strict=True)]

@@ -4,18 +4,18 @@ from __future__ import annotations
 
 import csv
 
+from .._files import atomic_output
 from ..bifurcation import OrbitOptions, analyse_orbits, make_runner, phase_portraits
 from ..plotting.bifurcation import plot_phase_portraits
 from ._common import (
-    PLOT_SUFFIXES,
+    GAIN,
     add_output_args,
+    add_parallel_args,
     add_param_args,
-    check_output_path,
     params_from_args,
-    positive_float,
     print_json,
 )
-from .bifurcation import add_parallel_args, positive_int
+from ._types import AtMost, Count, Number, OutputFile
 
 
 def register(sub) -> None:
@@ -25,24 +25,24 @@ def register(sub) -> None:
         "exact stable and unstable cycles of the return map, the equilibrium set and, past "
         "the sliding bifurcation, the separatrix through the edge of the set.")
     add_param_args(p)
-    p.add_argument("--K", type=positive_float("--K"), nargs="+", required=True, metavar="N",
-                   help="gains, e.g. --K 4.4 4.8 14 19.45 30")
-    p.add_argument("--t-end", type=positive_float("--t-end"), default=0.08, metavar="S",
-                   help="length of each trajectory (default 0.08 s)")
-    p.add_argument("--samples", type=positive_int("--samples"), default=4000,
+    p.add_argument("--K", type=GAIN, nargs="+", required=True, metavar="N", action=AtMost,
+                   max_items=100, help="gains, e.g. --K 4.4 4.8 14 19.45 30 (at most 100)")
+    p.add_argument("--t-end", type=Number("s", 0.0, 10.0, lo_open=True), default=0.08,
+                   metavar="S", help="length of each trajectory (default 0.08 s)")
+    p.add_argument("--samples", type=Count(2, 100_000, "samples"), default=4000,
                    help="samples per trajectory (default 4000)")
     p.add_argument("--no-cycles", action="store_true",
                    help="trajectories only (skip the return-map analysis)")
     add_parallel_args(p)
-    p.add_argument("--out", metavar="FILE.csv", help="every curve as CSV: K, curve, role, x, v")
+    p.add_argument("--out", metavar="FILE.csv", type=OutputFile((".csv",)),
+                   help="every curve as CSV: K, curve, role, x, v")
     add_output_args(p)
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
     params = params_from_args(args)
-    plot = check_output_path(args.plot, PLOT_SUFFIXES, "--plot")
-    out = check_output_path(args.out, (".csv",), "--out")
+    plot, out = args.plot, args.out
     orbits = None
     if not args.no_cycles:
         orbits = analyse_orbits(params, OrbitOptions(kmax=max(30.0, max(args.K) + 1.0),
@@ -51,7 +51,7 @@ def run(args) -> int:
         portraits = phase_portraits(params, args.K, t_end=args.t_end, samples=args.samples,
                                     orbits=orbits, runner=runner)
     if out is not None:
-        with out.open("w", newline="") as fh:
+        with atomic_output(out) as tmp, tmp.open("w", newline="") as fh:
             w = csv.writer(fh)
             w.writerow(["K", "curve", "role", "x", "v"])
             for pp in portraits:
@@ -59,7 +59,8 @@ def run(args) -> int:
                     for x, v in zip(o.x, o.v, strict=True):
                         w.writerow([pp.K, j, o.role, repr(float(x)), repr(float(v))])
     if plot is not None:
-        plot_phase_portraits(portraits, plot)
+        with atomic_output(plot) as tmp:
+            plot_phase_portraits(portraits, tmp)
     if args.json:
         print_json([pp.to_dict() for pp in portraits])
         return 0

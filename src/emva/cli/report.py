@@ -2,11 +2,9 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
-from ..errors import EmvaInputError
 from ..report import build_report
-from ._common import add_param_args, params_from_args, print_json
+from ._common import add_parallel_args, add_param_args, params_from_args, print_json
+from ._types import OutputFolder
 
 
 def register(sub) -> None:
@@ -16,19 +14,18 @@ def register(sub) -> None:
         "DIR/index.html, figures (PNG, SVG) and tables (CSV). Unchanged sections are reused "
         "from the previous run in DIR.")
     add_param_args(p)
-    p.add_argument("--out", metavar="DIR", default="report", help="output folder (report)")
+    p.add_argument("--out", metavar="DIR", default="report", type=OutputFolder(),
+                   help="output folder (report)")
     p.add_argument("--quick", action="store_true",
                    help="coarser grids and fewer samples (under two minutes)")
-    p.add_argument("--workers", type=int, default=None, help="parallel processes")
+    add_parallel_args(p, scheduler=False)
     p.add_argument("--json", action="store_true", help="print a summary as JSON")
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
     params = params_from_args(args)  # bad parameters fail before any work
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise EmvaInputError(f"--out {out}: exists and is not a folder")
+    out = args.out  # checked while parsing: a writable folder, or one that can be made
     result = build_report(params, out, quick=args.quick, workers=args.workers)
     if args.json:
         print_json({"index": str(result.index), "computed": result.computed,

@@ -6,16 +6,24 @@ import sys
 
 import numpy as np
 
+from .._files import atomic_output
+from ..errors import EmvaInputError
 from ..robustness import friction_corners, load_distributions, monte_carlo
 from ._common import (
-    PLOT_SUFFIXES,
+    CURRENT,
+    FRACTION,
+    GAIN,
+    SEED,
     add_output_args,
+    add_parallel_args,
     add_param_args,
-    check_output_path,
     params_from_args,
-    positive_float,
     print_json,
 )
+from ._types import AtMost, Count, InputFile, Number, OutputFile, grid_size, refuse_together
+
+# A Monte Carlo run keeps every sample's outcome per gain: bounded to stay in memory.
+MAX_SAMPLES = 1_000_000
 
 
 def register(sub) -> None:
@@ -24,39 +32,46 @@ def register(sub) -> None:
     ps.required = True
     c = ps.add_parser("corners", help="Fc, Fs, vs, b varied together: 16 corners + nominal")
     add_param_args(c)
-    c.add_argument("--K", type=positive_float("--K"), default=22.0, help="gain (N)")
-    c.add_argument("--imax", type=positive_float("--imax"), help="current limit (A)")
-    c.add_argument("--range", type=positive_float("--range"), default=0.2, dest="rel",
+    c.add_argument("--K", type=GAIN, default=22.0, metavar="N", help="gain (N)")
+    c.add_argument("--imax", type=CURRENT, metavar="A", help="current limit (A)")
+    c.add_argument("--range", type=FRACTION, default=0.2, dest="rel",
                    help="relative variation (default 0.2)")
-    c.add_argument("--out", metavar="FILE.csv")
+    c.add_argument("--out", metavar="FILE.csv", type=OutputFile((".csv",)))
     add_output_args(c)
     c.set_defaults(func=run_corners)
     m = ps.add_parser("montecarlo", help="random parameter sets from a distribution file")
-    m.add_argument("dist", metavar="DIST.toml", help="distribution file (see docs)")
+    m.add_argument("dist", metavar="DIST.toml", type=InputFile("a distribution file"),
+                   help="distribution file (see docs)")
     add_param_args(m)
-    m.add_argument("--K", type=positive_float("--K"), nargs="+", help="gains (N)")
-    m.add_argument("--kmin", type=positive_float("--kmin"), default=16.0)
-    m.add_argument("--kmax", type=positive_float("--kmax"), default=26.0)
-    m.add_argument("--dk", type=positive_float("--dk"), default=1.0)
-    m.add_argument("--imax", type=positive_float("--imax"), help="current limit (A)")
-    m.add_argument("--samples", type=int, help="number of samples (default: file, or 1000)")
-    m.add_argument("--seed", type=int, help="random seed (default: file, or 0)")
-    m.add_argument("--workers", type=int, default=None, help="local processes")
-    m.add_argument("--scheduler", metavar="ADDRESS", help="dask.distributed scheduler")
-    m.add_argument("--out", metavar="FILE.csv")
+    m.add_argument("--K", type=GAIN, nargs="+", metavar="N", action=AtMost,
+                   max_items=1000, help="gains (N), at most 1000; or a grid:")
+    m.add_argument("--kmin", type=GAIN, metavar="N", help="grid start (default 16 N)")
+    m.add_argument("--kmax", type=GAIN, metavar="N", help="grid end (default 26 N)")
+    m.add_argument("--dk", type=Number("N", 0.0, 100.0, lo_open=True), metavar="N",
+                   help="grid step (default 1 N; at most 1000 gains)")
+    m.add_argument("--imax", type=CURRENT, metavar="A", help="current limit (A)")
+    m.add_argument("--samples", type=Count(1, MAX_SAMPLES, "samples"),
+                   help=f"number of samples (default: file, or 1000; at most {MAX_SAMPLES})")
+    m.add_argument("--seed", type=SEED, help="random seed (default: file, or 0)")
+    add_parallel_args(m)
+    m.add_argument("--out", metavar="FILE.csv", type=OutputFile((".csv",)))
     add_output_args(m)
     m.set_defaults(func=run_montecarlo)
 
 
+def _write(result, out, plot) -> None:
+    if out is not None:
+        with atomic_output(out) as tmp:
+            result.to_csv(tmp)
+    if plot is not None:
+        with atomic_output(plot) as tmp:
+            result.plot(tmp)
+
+
 def run_corners(args) -> int:
     params = params_from_args(args)
-    plot = check_output_path(args.plot, PLOT_SUFFIXES, "--plot")
-    out = check_output_path(args.out, (".csv",), "--out")
     result = friction_corners(params, args.K, imax=args.imax, rel=args.rel)
-    if out is not None:
-        result.to_csv(out)
-    if plot is not None:
-        result.plot(plot)
+    _write(result, args.out, args.plot)
     if args.json:
         print_json(result.to_dict())
         return 0
@@ -70,14 +85,21 @@ def run_corners(args) -> int:
 
 
 def run_montecarlo(args) -> int:
+    for flag in ("--kmin", "--kmax", "--dk"):
+        refuse_together(args, "--K", (flag,), "give the gains as a list or as a grid")
+    kmin = 16.0 if args.kmin is None else args.kmin
+    kmax = 26.0 if args.kmax is None else args.kmax
+    dk = 1.0 if args.dk is None else args.dk
+    if not args.K:
+        grid_size(kmin, kmax, dk, limit=1000)
     params = params_from_args(args)
     if args.imax is not None:
         params = params.replace({"magnet.Imax": args.imax})
-    plot = check_output_path(args.plot, PLOT_SUFFIXES, "--plot")
-    out = check_output_path(args.out, (".csv",), "--out")
     dists, settings = load_distributions(args.dist, params)
-    gains = args.K or list(np.arange(args.kmin, args.kmax + 0.5 * args.dk, args.dk))
+    gains = args.K or list(np.arange(kmin, kmax + 0.5 * dk, dk))
     samples = args.samples or settings.get("samples", 1000)
+    if samples > MAX_SAMPLES:
+        raise EmvaInputError(f"{args.dist}: samples = {samples}: at most {MAX_SAMPLES}")
     seed = args.seed if args.seed is not None else settings.get("seed", 0)
 
     def progress(done: int, total: int) -> None:
@@ -86,10 +108,7 @@ def run_montecarlo(args) -> int:
     result = monte_carlo(params, dists, gains, samples=samples, seed=seed,
                          workers=args.workers, scheduler=args.scheduler,
                          progress=None if args.json else progress)
-    if out is not None:
-        result.to_csv(out)
-    if plot is not None:
-        result.plot(plot)
+    _write(result, args.out, args.plot)
     if args.json:
         print_json(result.to_dict())
         return 0

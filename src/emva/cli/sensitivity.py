@@ -2,42 +2,12 @@
 
 from __future__ import annotations
 
-import argparse
-
+from .._files import atomic_output
+from ..errors import EmvaInputError
 from ..identification.problem import resolve_names
 from ..sensitivity import DEFAULT_NAMES, FRICTION_NAMES, sensitivity_analysis
-from ._common import (
-    PLOT_SUFFIXES,
-    add_output_args,
-    add_param_args,
-    check_output_path,
-    params_from_args,
-    positive_float,
-    print_json,
-)
-from ._outputs import save_atomic
-
-
-def _range(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not 0 < value < 1:
-        raise argparse.ArgumentTypeError("expected a fraction in (0, 1), e.g. 0.2")
-    return value
-
-
-def _odd(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") \
-            from None
-    if value < 3 or value % 2 == 0:
-        raise argparse.ArgumentTypeError("expected an odd integer >= 3 (the grid "
-                                         "includes the nominal point)")
-    return value
+from ._common import FRACTION, SEED, add_output_args, add_param_args, params_from_args, print_json
+from ._types import Count, NameList, Number, OutputFile
 
 
 def _short_list(names) -> str:
@@ -52,38 +22,49 @@ def register(sub) -> None:
         "for the friction parameters together (Fig. 4), with the ranking; --sobol N adds "
         "Sobol indices (SALib) over the same box.")
     add_param_args(p)
-    p.add_argument("--range", type=_range, default=0.2, help="relative range, default 0.2")
-    p.add_argument("--steps", type=_odd, default=9, help="grid points (odd), default 9")
-    p.add_argument("--names", default=_short_list(DEFAULT_NAMES),
+    p.add_argument("--range", type=FRACTION, default=0.2, help="relative range, default 0.2")
+    p.add_argument("--steps", type=Count(3, 101, "grid points", odd=True), default=9,
+                   help="grid points (odd, so the grid includes the nominal point), default 9")
+    p.add_argument("--names", default=_short_list(DEFAULT_NAMES), type=NameList("parameters"),
                    help=f"parameters varied alone (default {_short_list(DEFAULT_NAMES)})")
     p.add_argument("--together", default=_short_list(FRICTION_NAMES),
+                   type=NameList("parameters"),
                    help="parameters varied together (default "
                    f"{_short_list(FRICTION_NAMES)})")
-    p.add_argument("--sobol", type=int, default=0, metavar="N",
-                   help="also Sobol indices with N base samples (a power of two, e.g. 256)")
-    p.add_argument("--t-end", type=positive_float("--t-end"), metavar="S",
+    p.add_argument("--sobol", type=Count(0, 65536, "base samples"), default=0, metavar="N",
+                   help="also Sobol indices with N base samples (a power of two >= 8, e.g. "
+                   "256; 0: none)")
+    p.add_argument("--t-end", type=Number("s", 0.0, 10.0, lo_open=True), metavar="S",
                    help="horizon (s); default: until the nominal valve sticks")
-    p.add_argument("--rate", type=positive_float("--rate"), default=10_000.0, metavar="HZ",
-                   help="samples per second of the compared responses, default 10000")
-    p.add_argument("--seed", type=int, default=0, help="seed of the Sobol sampling")
-    p.add_argument("--out", metavar="FILE.csv", help="write the index table as CSV")
+    p.add_argument("--rate", type=Number("Hz", 0.0, 1e7, lo_open=True), default=10_000.0,
+                   metavar="HZ", help="samples per second of the compared responses, default "
+                   "10000 (at most 1e7 samples per response)")
+    p.add_argument("--seed", type=SEED, default=0, help="seed of the Sobol sampling")
+    p.add_argument("--out", metavar="FILE.csv", type=OutputFile((".csv",)),
+                   help="write the index table as CSV")
     add_output_args(p)
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
+    if args.sobol and (args.sobol < 8 or args.sobol & (args.sobol - 1)):
+        raise EmvaInputError(f"--sobol {args.sobol}: expected a power of two >= 8, or 0")
+    if args.t_end is not None and args.t_end * args.rate > 1e7:
+        raise EmvaInputError(f"--t-end {args.t_end:g} s at --rate {args.rate:g} Hz gives "
+                             f"{args.t_end * args.rate:.3g} samples per response; at most 1e7")
+    plot, out = args.plot, args.out
     params = params_from_args(args)
-    plot = check_output_path(args.plot, PLOT_SUFFIXES, "--plot")
-    out = check_output_path(args.out, (".csv",), "--out")
     names = resolve_names(args.names.split(","), "--names")
     together = resolve_names(args.together.split(","), "--together")
     res = sensitivity_analysis(params, names, range_=args.range, steps=args.steps,
                                together=together, sobol_n=args.sobol, t_end=args.t_end,
                                rate=args.rate, seed=args.seed)
     if plot is not None:
-        save_atomic(plot, res.plot)
+        with atomic_output(plot) as tmp:
+            res.plot(tmp)
     if out is not None:
-        res.to_csv(out)
+        with atomic_output(out) as tmp:
+            res.to_csv(tmp)
     if args.json:
         print_json(res.to_dict())
         return 0

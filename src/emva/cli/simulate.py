@@ -2,18 +2,11 @@
 
 from __future__ import annotations
 
+from .._files import atomic_output
 from ..control import OPEN_LOOP, KeyOnLaw
 from ..simulate import simulate
-from ._common import (
-    PLOT_SUFFIXES,
-    add_output_args,
-    add_param_args,
-    check_output_path,
-    finite_float,
-    params_from_args,
-    positive_float,
-    print_json,
-)
+from ._common import GAIN, add_output_args, add_param_args, params_from_args, print_json
+from ._types import Count, Number, OutputFile, refuse_together
 
 
 def register(sub) -> None:
@@ -21,26 +14,30 @@ def register(sub) -> None:
                        description="Simulate the valve under u = K sgn(v) saturated to the "
                        "coil bounds, exactly at every stick, slip and impact.")
     add_param_args(p)
-    p.add_argument("--K", type=positive_float("--K"), help="control gain (N); default "
-                   "control.K; 0 with --open-loop for the free valve")
-    p.add_argument("--x-init", type=finite_float("--x-init"), metavar="M",
+    p.add_argument("--K", type=GAIN, metavar="N",
+                   help="control gain (N); default control.K")
+    p.add_argument("--x-init", type=Number("m", -1.0, 1.0), metavar="M",
                    help="initial position (m); default x0 = xM/2")
-    p.add_argument("--v-init", type=finite_float("--v-init"), default=0.0, metavar="M/S",
+    p.add_argument("--v-init", type=Number("m/s", -100.0, 100.0), default=0.0, metavar="M/S",
                    help="initial velocity (m/s)")
-    p.add_argument("--t-end", type=positive_float("--t-end"), default=0.5, metavar="S",
-                   help="end time (s), default 0.5")
+    p.add_argument("--t-end", type=Number("s", 0.0, 100.0, lo_open=True), default=0.5,
+                   metavar="S", help="end time (s), default 0.5")
     p.add_argument("--no-kickoff", action="store_true", help="no kick-off pulse at the start")
-    p.add_argument("--open-loop", action="store_true", help="no control: the free valve")
-    p.add_argument("--samples", type=int, default=2001, help="number of output samples")
-    p.add_argument("--out", metavar="FILE.csv", help="write the samples t,x,v,u as CSV")
+    p.add_argument("--open-loop", action="store_true", help="no control: the free valve "
+                   "(refuses --K and --no-kickoff)")
+    p.add_argument("--samples", type=Count(2, 1_000_000, "samples"), default=2001,
+                   help="number of output samples (default 2001)")
+    p.add_argument("--out", metavar="FILE.csv", type=OutputFile((".csv",)),
+                   help="write the samples t,x,v,u as CSV")
     add_output_args(p)
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
+    refuse_together(args, "--open-loop", ("--K", "--no-kickoff"),
+                    "the free valve has no gain and no kick-off")
     params = params_from_args(args)
-    plot = check_output_path(args.plot, PLOT_SUFFIXES, "--plot")
-    out = check_output_path(args.out, (".csv",), "--out")
+    plot, out = args.plot, args.out
     if args.open_loop:
         law = OPEN_LOOP
     else:
@@ -48,11 +45,13 @@ def run(args) -> int:
         if args.K is not None:
             law = law.with_gain(args.K)
     traj = simulate(params, law, x_init=args.x_init, v_init=args.v_init, t_end=args.t_end,
-                    t_eval=max(args.samples, 2))
+                    t_eval=args.samples)
     if out is not None:
-        traj.to_csv(out)
+        with atomic_output(out) as tmp:
+            traj.to_csv(tmp)
     if plot is not None:
-        traj.plot(plot)
+        with atomic_output(plot) as tmp:
+            traj.plot(tmp)
     if args.json:
         print_json(traj.to_dict(events=True))
     else:

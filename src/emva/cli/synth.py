@@ -2,34 +2,16 @@
 
 from __future__ import annotations
 
-import argparse
-
 import numpy as np
 
+from .._files import atomic_output
 from ..errors import EmvaInputError
 from ..identification import LaserSensor, default_gains, synth_free, synth_onset
-from ._common import (
-    add_param_args,
-    check_output_path,
-    finite_float,
-    params_from_args,
-    positive_float,
-    print_json,
-)
+from ._common import GAIN, SEED, add_param_args, params_from_args, print_json
+from ._types import GainList, Number, OutputFile
 
-
-def _gains(text: str) -> np.ndarray:
-    """``"10,12,14"`` or ``"10:20:0.5"`` (start, stop inclusive, step)."""
-    try:
-        if ":" in text:
-            a, b, c = (float(s) for s in text.split(":"))
-            if c <= 0 or b < a:
-                raise ValueError
-            return np.round(np.arange(a, b + 0.5 * c, c), 9)
-        return np.array([float(s) for s in text.split(",") if s.strip()])
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: expected K1,K2,... or "
-                                         f"start:stop:step in N") from None
+# Samples of one record (rate x length, per gain): bounded to stay in memory.
+MAX_RECORD = 10_000_000
 
 
 def register(sub) -> None:
@@ -42,46 +24,57 @@ def register(sub) -> None:
         "per gain.")
     add_param_args(p)
     p.add_argument("--kind", choices=("free", "onset"), default="free")
-    p.add_argument("--noise-std", type=positive_float("--noise-std"), default=5e-6,
+    p.add_argument("--noise-std", type=Number("m", 0.0, 0.01), default=5e-6,
                    metavar="M", help="sensor noise standard deviation (m), default 5e-6")
-    p.add_argument("--rate", type=positive_float("--rate"), default=50_000.0, metavar="HZ",
-                   help="sampling rate (Hz), default 50000")
-    p.add_argument("--resolution", type=positive_float("--resolution"), default=1e-7,
+    p.add_argument("--rate", type=Number("Hz", 0.0, 1e8, lo_open=True), default=50_000.0,
+                   metavar="HZ", help="sampling rate (Hz), default 50000 (at most "
+                   f"{MAX_RECORD:.0e} samples per record)")
+    p.add_argument("--resolution", type=Number("m", 0.0, 0.01), default=1e-7,
                    metavar="M", help="quantisation step (m), default 1e-7; 0 for none")
-    p.add_argument("--t-end", type=positive_float("--t-end"), metavar="S",
+    p.add_argument("--t-end", type=Number("s", 0.0, 10.0, lo_open=True), metavar="S",
                    help="record length after t = 0 (s); default 0.05 (free), 0.01 (onset)")
-    p.add_argument("--t-pre", type=positive_float("--t-pre"), default=2e-3, metavar="S",
+    p.add_argument("--t-pre", type=Number("s", 0.0, 10.0), default=2e-3, metavar="S",
                    help="pre-trigger samples at rest before t = 0 (s), default 0.002")
-    p.add_argument("--gains", type=_gains, metavar="LIST",
-                   help="onset gains (N): K1,K2,... or start:stop:step; default 0.6 to 1.4 "
-                   "times the set's Fs in steps of 2 %%")
-    p.add_argument("--offset", type=finite_float("--offset"), default=10e-6, metavar="M",
+    p.add_argument("--gains", type=GainList(GAIN), metavar="LIST",
+                   help="onset gains (N): K1,K2,... or start:stop:step (at most 1000); "
+                   "default 0.6 to 1.4 times the set's Fs in steps of 2 %%")
+    p.add_argument("--offset", type=Number("m", -0.01, 0.01), metavar="M",
                    help="onset rest position minus x0 (m), default 1e-5; must not be 0")
-    p.add_argument("--seed", type=int, default=0, help="noise seed")
-    p.add_argument("--out", required=True, metavar="DATA.csv", help="CSV file to write")
+    p.add_argument("--seed", type=SEED, default=0, help="noise seed")
+    p.add_argument("--out", required=True, metavar="DATA.csv", type=OutputFile((".csv",)),
+                   help="CSV file to write")
     p.add_argument("--json", action="store_true", help="print a summary as JSON")
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
+    if args.kind == "free":
+        for flag, value in (("--gains", args.gains), ("--offset", args.offset)):
+            if value is not None:
+                raise EmvaInputError(f"{flag} applies to --kind onset only: drop it or give "
+                                     f"--kind onset")
+    t_end = args.t_end or (0.05 if args.kind == "free" else 0.01)
+    n = args.rate * (t_end + args.t_pre)
+    if n > MAX_RECORD:
+        raise EmvaInputError(f"--rate {args.rate:g} Hz over {t_end + args.t_pre:g} s gives "
+                             f"{n:.3g} samples per record; at most {MAX_RECORD:.0e}")
+    out = args.out
+    offset = 10e-6 if args.offset is None else args.offset
     params = params_from_args(args)
-    out = check_output_path(args.out, (".csv",), "--out")
-    if args.rate <= 0:
-        raise EmvaInputError("--rate: expected a sampling rate > 0 Hz")
     sensor = LaserSensor(rate=args.rate, noise_std=args.noise_std, resolution=args.resolution)
     if args.kind == "free":
-        rec = synth_free(params, sensor=sensor, t_end=args.t_end or 0.05, t_pre=args.t_pre,
-                         seed=args.seed)
+        rec = synth_free(params, sensor=sensor, t_end=t_end, t_pre=args.t_pre, seed=args.seed)
         summary = {"kind": "free", "samples": int(rec.t.size)}
     else:
         gains = args.gains if args.gains is not None else default_gains(params)
-        rec = synth_onset(params, gains, offset=args.offset, sensor=sensor, t_pre=args.t_pre,
-                          t_end=args.t_end or 0.01, seed=args.seed)
+        rec = synth_onset(params, gains, offset=offset, sensor=sensor, t_pre=args.t_pre,
+                          t_end=t_end, seed=args.seed)
         moved = [r.K for r in rec.runs if np.ptp(r.x) > 10 * max(args.noise_std, 1e-6)]
         summary = {"kind": "onset", "runs": len(rec.runs),
                    "samples": int(sum(r.t.size for r in rec.runs)),
                    "first_gain_that_starts": min(moved) if moved else None}
-    rec.to_csv(out)
+    with atomic_output(out) as tmp:
+        rec.to_csv(tmp)
     summary.update({"out": str(out), "params": params.source, "noise_std": args.noise_std,
                     "rate": args.rate, "seed": args.seed})
     if args.json:

@@ -2,16 +2,19 @@
 
 from __future__ import annotations
 
+from .._files import atomic_output
 from ..tuning import ImpactLimit, tune
 from ._common import (
-    PLOT_SUFFIXES,
+    CURRENT,
+    FRACTION,
+    GAIN,
     add_output_args,
+    add_parallel_args,
     add_param_args,
-    check_output_path,
     params_from_args,
-    positive_float,
     print_json,
 )
+from ._types import AtMost, Number, OutputFile, grid_size
 
 
 def register(sub) -> None:
@@ -21,36 +24,41 @@ def register(sub) -> None:
         "specification and the uncaught closed loop stays out of the high-energy impacting "
         "regime; interval ends by bisection.")
     add_param_args(p)
-    p.add_argument("--imax", type=positive_float("--imax"), nargs="+", metavar="A",
+    p.add_argument("--imax", type=CURRENT, nargs="+", metavar="A", action=AtMost, max_items=20,
                    default=[12.0, 14.0, 16.0, 18.0, 20.0], help="current limits (A)")
-    p.add_argument("--tmax", type=positive_float("--tmax"), metavar="S",
+    p.add_argument("--tmax", type=Number("s", 0.0, 10.0, lo_open=True), metavar="S",
                    help="largest key-on time (s), default target.t_max")
     p.add_argument("--target", choices=("open", "closed"))
-    p.add_argument("--impact-energy", type=positive_float("--impact-energy"), default=0.05,
+    p.add_argument("--impact-energy", type=FRACTION, default=0.05,
                    metavar="FRACTION", help="largest steady impact energy as a fraction of "
                    "the spring energy at the stop (default 0.05)")
-    p.add_argument("--kmin", type=positive_float("--kmin"), default=14.0)
-    p.add_argument("--kmax", type=positive_float("--kmax"), default=32.0)
-    p.add_argument("--dk", type=positive_float("--dk"), default=0.5, help="scan step (N)")
-    p.add_argument("--tol", type=positive_float("--tol"), default=0.01,
+    p.add_argument("--kmin", type=GAIN, default=14.0, metavar="N")
+    p.add_argument("--kmax", type=GAIN, default=32.0, metavar="N")
+    p.add_argument("--dk", type=Number("N", 0.0, 100.0, lo_open=True), default=0.5,
+                   metavar="N", help="scan step (N; at most 20000 gains)")
+    p.add_argument("--tol", type=Number("N", 0.0, 10.0, lo_open=True), default=0.01,
+                   metavar="N",
                    help="bisection tolerance on the interval ends (N)")
-    p.add_argument("--workers", type=int, default=None)
-    p.add_argument("--out", metavar="FILE.csv", help="write Table IV as CSV")
+    add_parallel_args(p, scheduler=False)
+    p.add_argument("--out", metavar="FILE.csv", type=OutputFile((".csv",)),
+                   help="write Table IV as CSV")
     add_output_args(p)
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
+    grid_size(args.kmin, args.kmax, args.dk)
     params = params_from_args(args)
-    plot = check_output_path(args.plot, PLOT_SUFFIXES, "--plot")
-    out = check_output_path(args.out, (".csv",), "--out")
+    plot, out = args.plot, args.out
     result = tune(params, args.imax, t_max=args.tmax, target=args.target,
                   k_range=(args.kmin, args.kmax), dk=args.dk, tol=args.tol,
                   limit=ImpactLimit(energy_fraction=args.impact_energy), workers=args.workers)
     if out is not None:
-        result.to_csv(out)
+        with atomic_output(out) as tmp:
+            result.to_csv(tmp)
     if plot is not None:
-        result.plot(plot)
+        with atomic_output(plot) as tmp:
+            result.plot(tmp)
     if args.json:
         print_json(result.to_dict())
         return 0
