@@ -151,3 +151,50 @@ def test_coil_currents_report_saturation_above_imax(name: str, force_map_csv: Pa
     split = emva.coil_currents(law, opening, x, xm, imax)
     assert not split.any_saturated
     np.testing.assert_allclose(split.i_lower, imax, rtol=1e-9)
+
+
+# A force map that cannot be used is refused when the parameter set is loaded
+# (``emva params show`` included), not at the first simulation.
+def _bad_maps(good: Path) -> dict[str, bytes | None]:
+    text = good.read_text()
+    lines = text.splitlines()
+    return {
+        "missing": None,
+        "binary": bytes(range(256)) * 4,
+        "incomplete": "\n".join(lines[:-5]).encode(),  # a few grid nodes lost
+        "header only": b"i,g,F\n",
+        "text in a number": text.replace(lines[3].split(",")[2], "about 3 N", 1).encode(),
+    }
+
+
+@pytest.mark.parametrize("kind", ["missing", "binary", "incomplete", "header only",
+                                  "text in a number"])
+def test_a_bad_force_map_is_refused_at_load(kind: str, force_map_csv: Path, tmp_path: Path,
+                                            capsys: pytest.CaptureFixture[str]) -> None:
+    from emva.cli import main
+
+    content = _bad_maps(force_map_csv)[kind]
+    csv_path = tmp_path / "map.csv"
+    if content is not None:
+        csv_path.write_bytes(content)
+    overrides = ["magnet.law=table", f"magnet.table={str(csv_path)!r}"]
+    with pytest.raises(emva.ParameterError, match="magnet.table"):
+        emva.load_params(overrides=overrides)
+    assert main(["params", "show", *sum((["--set", o] for o in overrides), [])]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("emva: error: magnet.table")
+
+
+def test_a_shown_table_set_loads_again(tmp_path: Path,
+                                       capsys: pytest.CaptureFixture[str]) -> None:
+    """``emva params show > my.toml`` of a tabulated set gives a file that loads: the
+    keys the table law does not use (a, g0) are written as placeholders."""
+    from emva.cli import main
+
+    assert main(["params", "show", "--preset", "dibernardo2012_table"]) == 0
+    text = capsys.readouterr().out
+    table = emva.load_params(preset="dibernardo2012_table").table_path()
+    path = tmp_path / "mine.toml"
+    path.write_text(text.replace(f'"{table.name}"', repr(str(table)).replace("'", '"')))
+    again = emva.load_params(path)
+    assert again["magnet.law"] == "table" and again["magnet.a"] == 0.0

@@ -15,7 +15,6 @@ a table).
 
 from __future__ import annotations
 
-import csv
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Protocol
@@ -24,6 +23,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline, RectBivariateSpline
 from scipy.optimize import brentq
 
+from ._forcemap import read_force_map
 from .errors import DataFileError
 
 __all__ = [
@@ -116,37 +116,8 @@ class TabulatedForceMap:
 
     @classmethod
     def from_csv(cls, path: str | Path) -> TabulatedForceMap:
-        path = Path(path)
-        try:
-            with path.open(newline="", encoding="utf-8") as fh:
-                rows = list(csv.DictReader(fh))
-        except (OSError, UnicodeDecodeError, csv.Error) as exc:
-            raise DataFileError(f"{path}: cannot read the force map ({exc})") from None
-        if not rows or not {"i", "g", "F"} <= set(rows[0]):
-            raise DataFileError(f"{path}: a force map needs the header line i,g,F (A, m, N)")
-        try:
-            data = np.array([[float(r["i"]), float(r["g"]), float(r["F"])] for r in rows])
-        except (TypeError, ValueError):
-            raise DataFileError(f"{path}: every row needs numbers in i, g and F") from None
-        if not np.all(np.isfinite(data)):
-            raise DataFileError(f"{path}: the force map holds a non-finite value")
-        i_axis, g_axis = np.unique(data[:, 0]), np.unique(data[:, 1])
-        if i_axis.size < 4 or g_axis.size < 4:
-            raise DataFileError(f"{path}: need at least 4 currents and 4 gaps on the grid")
-        if g_axis[0] <= 0 or g_axis[-1] > 0.1:
-            raise DataFileError(
-                f"{path}: gaps must lie in (0, 0.1] m (did you give millimetres?)")
-        if i_axis[0] < 0:
-            raise DataFileError(f"{path}: currents must be >= 0 A")
-        if data.shape[0] != i_axis.size * g_axis.size:
-            raise DataFileError(
-                f"{path}: the nodes do not form a full grid ({i_axis.size} currents x "
-                f"{g_axis.size} gaps needs {i_axis.size * g_axis.size} rows)")
-        grid = np.full((i_axis.size, g_axis.size), np.nan)
-        grid[np.searchsorted(i_axis, data[:, 0]), np.searchsorted(g_axis, data[:, 1])] = data[:, 2]
-        if np.isnan(grid).any():
-            raise DataFileError(f"{path}: a grid node appears twice and another is missing")
-        return cls(i_axis, g_axis, grid, source=str(path))
+        grid = read_force_map(path)
+        return cls(grid.currents, grid.gaps, grid.forces, source=str(path))
 
     def force(self, i, g):
         i = np.asarray(i, dtype=float)

@@ -345,7 +345,14 @@ def validate(raw: Mapping[str, Any], *, source: str = "<dict>", base_dir: str = 
                     f"allowed in [{section}]: {', '.join(sorted(known))}")
         out: dict[str, Any] = {}
         for key in keys:
-            if key.name in given:
+            placeholder = key.default if key.default is not None else 0.0
+            unused = (key.required_if is not None
+                      and given.get(key.required_if[0], _default(section, key.required_if[0]))
+                      != key.required_if[1])
+            if key.name in given and unused and given[key.name] == placeholder:
+                # the placeholder a written set carries for a key its law does not use
+                out[key.name] = placeholder
+            elif key.name in given:
                 out[key.name] = _check_value(section, key, given[key.name])
             elif key.required_if is not None:
                 ref, want = key.required_if
@@ -363,7 +370,22 @@ def validate(raw: Mapping[str, Any], *, source: str = "<dict>", base_dir: str = 
         values[section] = out
     _cross_checks(values, source)
     _digital_checks(values)
-    return Params(values=values, source=source, base_dir=base_dir)
+    params = Params(values=values, source=source, base_dir=base_dir)
+    if values["magnet"]["law"] == "table":
+        _check_force_map(params)
+    return params
+
+
+def _check_force_map(params: Params) -> None:
+    """A tabulated force map is read and checked with the set, not at its first use."""
+    from ._forcemap import read_force_map
+    from .errors import DataFileError
+
+    try:
+        read_force_map(params.table_path())
+    except DataFileError as exc:
+        raise ParameterError(f"magnet.table = {_shown(params['magnet.table'])}: {exc}") \
+            from None
 
 
 def _default(section: str, name: str) -> Any:
