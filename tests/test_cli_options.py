@@ -297,7 +297,7 @@ def test_a_closed_stdout_pipe_ends_quietly() -> None:
     import sys
 
     code = ("import sys; from emva.cli import main; sys.exit(main(['simulate', '--json', "
-            "'--t-end', '0.2']))")
+            "'--t-end', '5']))")  # 360 kB: more than a pipe holds
     proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE)
     assert proc.stdout is not None and proc.stderr is not None
