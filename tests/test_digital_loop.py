@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from emva import KeyOnLaw, load_params
+from emva.bench.compare import convergence_to_ideal, diagram_landmarks
+from emva.bench.keyon import digital_keyon
+from emva.bench.sweep import digital_sweep
 from emva.digital import DigitalChain, DigitalLoop, simulate_digital
-from emva.digital.compare import convergence_to_ideal, diagram_landmarks
-from emva.digital.keyon import digital_keyon
-from emva.digital.sweep import digital_sweep
 
 
 @pytest.fixture(scope="module")

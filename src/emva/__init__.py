@@ -25,8 +25,11 @@ _EXPORTS: dict[str, tuple[str, ...]] = {
     ".control": (
         "OPEN_LOOP", "Catch", "KeyOnLaw", "Kickoff",
     ),
+    ".bench": (
+        "digital_keyon", "digital_sweep",
+    ),
     ".digital": (
-        "DigitalChain", "DigitalTrajectory", "digital_keyon", "digital_sweep", "simulate_digital",
+        "DigitalChain", "DigitalTrajectory", "simulate_digital",
     ),
     ".errors": (
         "DataFileError", "EmvaInputError", "ParameterError",

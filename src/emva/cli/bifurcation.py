@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 from .._files import atomic_output
+from ..bench import compare_diagrams
 from ..bifurcation import OrbitOptions, SweepOptions, bifurcation_analysis, make_runner
-from ..digital import compare_diagrams
 from ..errors import EmvaInputError
 from ._common import (
     CURRENT,

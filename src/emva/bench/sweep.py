@@ -36,11 +36,11 @@ import numpy as np
 from ..bifurcation.sweep import ChainResult, SweepOptions
 from ..bifurcation.table import PoincareTable
 from ..control import KeyOnLaw
+from ..digital.chain import DigitalChain
+from ..digital.loop import DigitalLoop, DigitalOptions, DigitalTrajectory
 from ..errors import EmvaInputError
 from ..params import Params
 from ..simulate import Plant
-from .chain import DigitalChain
-from .loop import DigitalLoop, DigitalOptions, DigitalTrajectory
 
 __all__ = ["digital_sweep"]
 

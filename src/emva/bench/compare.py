@@ -20,11 +20,11 @@ import numpy as np
 from ..bifurcation.sweep import ChainResult, SweepOptions
 from ..bifurcation.table import PoincareTable
 from ..control import KeyOnLaw
+from ..digital.chain import DigitalChain
+from ..digital.loop import DigitalOptions, simulate_digital
 from ..errors import EmvaInputError
 from ..params import Params
 from ..simulate import simulate
-from .chain import DigitalChain
-from .loop import DigitalOptions, simulate_digital
 from .sweep import digital_sweep
 
 __all__ = ["ConvergenceStudy", "DiagramComparison", "compare_diagrams", "convergence_to_ideal",

@@ -15,13 +15,13 @@ from dataclasses import dataclass, replace
 from typing import Literal
 
 from ..control import Catch, KeyOnLaw
+from ..digital.chain import DigitalChain
+from ..digital.loop import DigitalOptions, simulate_digital
+from ..digital.sensor import EstimatorDelay
 from ..errors import ParameterError
 from ..keyon import KeyOnResult, natural_rise_time
 from ..params import Params
 from ..target import TargetRegion
-from .chain import DigitalChain
-from .loop import DigitalOptions, simulate_digital
-from .sensor import EstimatorDelay
 
 __all__ = ["DigitalKeyOnResult", "digital_keyon", "digital_keyon_many"]
 
