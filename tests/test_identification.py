@@ -158,7 +158,7 @@ def test_result_exports(free_fit, tmp_path, preset):
 
 
 def test_bad_fit_names(free_record, preset):
-    with pytest.raises(EmvaInputError, match="--fit Fx: unknown parameter"):
+    with pytest.raises(EmvaInputError, match="fit Fx: unknown parameter"):
         identify(free_record, preset, ("Fx",))
     with pytest.raises(EmvaInputError, match="given twice"):
         identify(free_record, preset, ("Fc", "friction.Fc"))

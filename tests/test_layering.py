@@ -18,6 +18,7 @@ Two kinds of rightward edge are allowed, each for a stated reason:
 from __future__ import annotations
 
 import ast
+import re
 from pathlib import Path
 
 import pytest
@@ -173,3 +174,32 @@ def test_the_bench_analyses_are_in_the_analysis_layer() -> None:
 ])
 def test_the_checker_catches_a_wrong_import(module: str, source: str, caught: bool) -> None:
     assert bool(violations(module, source, is_package=module == "emva.digital")) == caught
+
+
+# -- library errors speak of parameters and arguments, not command-line flags --
+FLAG = re.compile(r"(?:^|[\s(/'\"`])--[a-z][a-z-]*")
+
+
+def _raised_texts(tree: ast.AST):
+    """(line, text) of the string constants inside every ``raise`` statement."""
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Raise) and node.exc is not None:
+            for sub in ast.walk(node.exc):
+                if isinstance(sub, ast.Constant) and isinstance(sub.value, str):
+                    yield node.lineno, sub.value
+
+
+LIBRARY = [p for p in FILES if layer_of(module_name(p)) < PRESENTATION]
+
+
+@pytest.mark.parametrize("path", LIBRARY, ids=lambda p: module_name(p))
+def test_library_errors_name_no_flags(path: Path) -> None:
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    flags = [f"line {n}: {t!r}" for n, t in _raised_texts(tree) if FLAG.search(t)]
+    assert not flags, "\n".join(flags)
+
+
+def test_the_flag_check_sees_a_flag() -> None:
+    tree = ast.parse('raise ValueError(f"--dk {dk}: expected > 0")\n'
+                     'raise ValueError("dk = 0: expected a step > 0 (-- not a flag)")')
+    assert [n for n, t in _raised_texts(tree) if FLAG.search(t)] == [1]

@@ -76,9 +76,9 @@ def test_sobol_indices_rank_like_one_at_a_time(preset):
 
 
 def test_bad_arguments(preset):
-    with pytest.raises(EmvaInputError, match="--steps 4"):
+    with pytest.raises(EmvaInputError, match="steps = 4"):
         one_at_a_time(preset, steps=4)
-    with pytest.raises(EmvaInputError, match="--range"):
+    with pytest.raises(EmvaInputError, match="range_ = 1.5"):
         one_at_a_time(preset, range_=1.5)
     with pytest.raises(EmvaInputError, match="power of two"):
         sobol(preset, n_base=10)

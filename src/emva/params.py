@@ -462,11 +462,11 @@ def _read_toml_text(text: str, source: str) -> dict[str, Any]:
 def parse_override(text: str) -> tuple[str, Any]:
     """``"friction.Fc=3.5"`` -> ``("friction.Fc", 3.5)``. Values are TOML."""
     if "=" not in text:
-        raise ParameterError(f"--set {text!r}: expected section.key=value, e.g. friction.Fc=3.5")
+        raise ParameterError(f"override {text!r}: expected section.key=value, e.g. friction.Fc=3.5")
     key, _, value = text.partition("=")
     key, value = key.strip(), value.strip()
     if key.count(".") != 1:
-        raise ParameterError(f"--set {text!r}: the key must be section.key, e.g. friction.Fc")
+        raise ParameterError(f"override {text!r}: the key must be section.key, e.g. friction.Fc")
     low = value.lower()
     if low in ("nan", "+nan", "-nan", "inf", "+inf", "-inf"):
         parsed: Any = float(low)
@@ -502,7 +502,7 @@ def load_params(
         name = preset or "dibernardo2012"
         if name not in available_presets():
             raise ParameterError(
-                f"--preset {name}: unknown preset; available: {', '.join(available_presets())}")
+                f"preset {name}: unknown preset; available: {', '.join(available_presets())}")
         res = resources.files("emva") / "presets" / f"{name}.toml"
         raw = _read_toml_text(res.read_text(encoding="utf-8"), f"preset {name}")
         source = f"preset {name}"

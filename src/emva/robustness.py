@@ -91,7 +91,7 @@ def friction_corners(params: Params, K: float = 22.0, *, imax: float | None = No
                      rel: float = 0.2, samples: int = 4001) -> CornerResult:
     """The paper's robustness test at gain ``K`` (Fig. 14)."""
     if not (0 < rel < 1):
-        raise ParameterError(f"--range {rel:g}: expected a fraction in (0, 1)")
+        raise ParameterError(f"rel = {rel:g}: expected a fraction in (0, 1)")
     if imax is not None:
         params = params.replace({"magnet.Imax": float(imax)})
     cases = []
@@ -311,7 +311,7 @@ def monte_carlo(
 ) -> MonteCarloResult:
     """Probability of meeting the spec against ``K`` over random parameter sets."""
     if samples < 1:
-        raise ParameterError(f"--samples {samples}: expected at least 1")
+        raise ParameterError(f"samples = {samples}: expected at least 1")
     gains = np.asarray([float(k) for k in gains])
     target = target or params["target.stop"]
     sets, values, rejected = _draw(params, dists, samples, seed)

@@ -45,9 +45,9 @@ FRICTION_NAMES = ("friction.Fc", "friction.Fs", "friction.vs", "friction.b")
 
 def _check(range_: float, steps: int) -> None:
     if not (math.isfinite(range_) and 0 < range_ < 1):
-        raise EmvaInputError(f"--range {range_!r}: expected a fraction in (0, 1), e.g. 0.2")
+        raise EmvaInputError(f"range_ = {range_!r}: expected a fraction in (0, 1), e.g. 0.2")
     if steps < 3 or steps % 2 == 0:
-        raise EmvaInputError(f"--steps {steps}: expected an odd number >= 3 (the grid "
+        raise EmvaInputError(f"steps = {steps}: expected an odd number >= 3 (the grid "
                              f"includes the nominal point)")
 
 
@@ -65,7 +65,7 @@ def free_response(params: Params, *, t_end: float | None = None, rate: float = 1
     if t_end is None:
         t_end = oscillation_time(params)
     if not (math.isfinite(t_end) and t_end > 0):
-        raise EmvaInputError(f"--t-end {t_end!r}: expected a duration > 0 s")
+        raise EmvaInputError(f"t_end = {t_end!r}: expected a duration > 0 s")
     t = np.arange(int(round(t_end * rate)) + 1) / rate
     return simulate(params, OPEN_LOOP, x_init=params["plant.x_min"], t_end=float(t[-1]),
                     t_eval=t, plant=plant)
@@ -90,7 +90,7 @@ def _perturbed(params: Params, factors: dict[str, float]) -> Params:
     fc = changes.get("friction.Fc", params["friction.Fc"])
     if changes.get("friction.Fs", params["friction.Fs"]) < fc:
         raise EmvaInputError(f"sensitivity: the perturbation makes Fs < Fc ({changes}); "
-                             f"lower --range")
+                             f"lower range_")
     return params.replace(changes)
 
 
@@ -236,7 +236,7 @@ def sobol(params: Params, names: Sequence[str] = DEFAULT_NAMES, *, range_: float
     from SALib.sample import sobol as sobol_sample
 
     if n_base < 8 or n_base & (n_base - 1):
-        raise EmvaInputError(f"--sobol {n_base}: expected a power of two >= 8")
+        raise EmvaInputError(f"n_base = {n_base}: expected a power of two >= 8")
     names = tuple(names)
     problem = {"num_vars": len(names), "names": list(names),
                "bounds": [[1 - range_, 1 + range_]] * len(names)}

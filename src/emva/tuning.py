@@ -55,7 +55,7 @@ class ImpactLimit:
     def __post_init__(self) -> None:
         if not (math.isfinite(self.energy_fraction) and 0 < self.energy_fraction < 1):
             raise ParameterError(
-                f"--impact-energy {self.energy_fraction:g}: expected a fraction in (0, 1)")
+                f"energy_fraction = {self.energy_fraction:g}: expected a fraction in (0, 1)")
 
     def speed_limit(self, params: Params) -> float:
         e_star = 0.5 * params["plant.k"] * (params["plant.x_max"] - params.x0) ** 2
@@ -207,10 +207,11 @@ def tune(
     if t_max is not None:
         params = params.replace({"target.t_max": float(t_max)})
     if not (0 <= k_range[0] < k_range[1]) or dk <= 0 or tol <= 0:
-        raise ParameterError("--kmin/--kmax/--dk: expected 0 <= kmin < kmax and dk > 0")
+        raise ParameterError(f"k_range = {tuple(k_range)}, dk = {dk:g}, tol = {tol:g}: expected "
+                             f"0 <= k_range[0] < k_range[1], dk > 0 and tol > 0 (N)")
     for i in imax:
         if not (math.isfinite(i) and i > 0):
-            raise ParameterError(f"--imax {i:g}: expected currents > 0 A")
+            raise ParameterError(f"imax {i:g}: expected currents > 0 A")
     grid = np.arange(k_range[0], k_range[1] + 0.5 * dk, dk)
     jobs = [(params, float(i), grid, target, limit, tol) for i in imax]
     if workers == 1 or len(jobs) == 1:

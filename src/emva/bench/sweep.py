@@ -85,7 +85,7 @@ def digital_sweep(
     of ``samples / 2 + 2`` natural periods.
     """
     if direction not in ("forward", "backward"):
-        raise EmvaInputError(f"--direction {direction!r}: expected forward or backward")
+        raise EmvaInputError(f"direction = {direction!r}: expected forward or backward")
     if sweep_options is not None:
         transient, samples = sweep_options.transient, sweep_options.samples
         backward_start = sweep_options.backward_start

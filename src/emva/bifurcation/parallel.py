@@ -69,7 +69,7 @@ class LocalRunner:
     def __init__(self, workers: int | None = None):
         self.workers = default_workers() if workers is None else int(workers)
         if self.workers < 1:
-            raise EmvaInputError(f"--workers {workers}: expected at least 1")
+            raise EmvaInputError(f"workers = {workers}: expected at least 1")
         self._pool: ProcessPoolExecutor | None = None
 
     def _executor(self, n: int) -> ProcessPoolExecutor:
@@ -106,12 +106,12 @@ class DaskRunner:
         try:
             from distributed import Client
         except ImportError:  # pragma: no cover - a declared dependency
-            raise EmvaInputError("--scheduler needs dask.distributed: pip install "
+            raise EmvaInputError("a scheduler address needs dask.distributed: pip install "
                                  "'dask[distributed]'") from None
         try:
             self._client = Client(address, timeout=timeout)
         except (OSError, TimeoutError) as exc:
-            raise EmvaInputError(f"--scheduler {address}: cannot connect ({exc})") from None
+            raise EmvaInputError(f"scheduler {address}: cannot connect ({exc})") from None
         info = self._client.scheduler_info()
         self.workers = max(1, sum(w.get("nthreads", 1) for w in info["workers"].values()))
         self.address = address

@@ -120,7 +120,7 @@ def phase_portraits(params: Params, gains, *, initial: list[tuple[float, float]]
     separatrix are drawn too."""
     gains = [float(K) for K in gains]
     if not gains or any(not np.isfinite(K) or K < 0 for K in gains):
-        raise EmvaInputError(f"--K {gains}: expected one or more gains >= 0 N")
+        raise EmvaInputError(f"gains = {gains}: expected one or more gains >= 0 N")
     starts = initial or default_initial_conditions(params)
     tasks = [(params, K, starts, t_end, samples, orbits, saturate) for K in gains]
     return tuple((runner or SerialRunner()).map(_portrait_task, tasks))

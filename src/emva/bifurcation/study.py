@@ -217,7 +217,7 @@ def bifurcation_analysis(params: Params, *, imax: list[float] | None = None,
     """
     imaxes = [params["magnet.Imax"]] if not imax else [float(i) for i in imax]
     if any(not (math.isfinite(i) and i > 0) for i in imaxes):
-        raise EmvaInputError(f"--imax {imaxes}: expected currents > 0 A")
+        raise EmvaInputError(f"imax = {imaxes}: expected currents > 0 A")
     if orbits is None:
         orbits = OrbitOptions(kmax=max(30.0, sweep.kmax if sweep is not None else 30.0))
     tasks: list[tuple] = []

@@ -59,13 +59,13 @@ class SweepOptions:
         for name in ("kmin", "kmax", "dk", "transient", "perturbation"):
             value = getattr(self, name)
             if not math.isfinite(value) or value < 0:
-                raise EmvaInputError(f"--{name} {value:g}: expected a finite number >= 0")
+                raise EmvaInputError(f"{name} = {value:g}: expected a finite number >= 0")
         if self.dk <= 0:
-            raise EmvaInputError(f"--dk {self.dk:g}: expected a step > 0 N")
+            raise EmvaInputError(f"dk = {self.dk:g}: expected a step > 0 N")
         if self.kmax < self.kmin:
-            raise EmvaInputError(f"--kmax {self.kmax:g} is below --kmin {self.kmin:g}")
+            raise EmvaInputError(f"kmax = {self.kmax:g} is below kmin = {self.kmin:g}")
         if self.samples < 1:
-            raise EmvaInputError(f"--samples {self.samples}: expected at least 1")
+            raise EmvaInputError(f"samples = {self.samples}: expected at least 1")
 
     def gains(self, direction: str = "forward") -> np.ndarray:
         n = int(math.floor((self.kmax - self.kmin) / self.dk + 1e-9)) + 1
@@ -74,7 +74,7 @@ class SweepOptions:
             return grid
         if direction == "backward":
             return grid[::-1].copy()
-        raise EmvaInputError(f"--direction {direction!r}: expected forward, backward or both")
+        raise EmvaInputError(f"direction = {direction!r}: expected forward, backward or both")
 
     def window(self, params: Params) -> float:
         """Sampling time after the transient: enough for ``samples`` turns."""

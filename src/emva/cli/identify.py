@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from .._files import atomic_output, write_text_atomic
 from ..identification import FitOptions, GAOptions, identify, load_free, load_onset
+from ..identification.problem import resolve_names
 from ._common import (
     FRACTION,
     PLOT_SUFFIXES,
@@ -61,6 +62,7 @@ def run(args) -> int:
     refuse_together(args, "--no-ga", ("--population", "--generations"),
                     "without the genetic algorithm there is no population")
     out, table, plot, prof_plot = args.out, args.table, args.plot, args.profiles_plot
+    fit = resolve_names(args.fit.split(","), "--fit")
     base = params_from_args(args)
     free = load_free(args.data)
     onset = load_onset(args.onset) if args.onset else None
@@ -70,7 +72,7 @@ def run(args) -> int:
                                            parents=max(2, population // 3))
     opts = FitOptions(bounds=args.bounds, ga=ga, workers=args.workers,
                       profile_points=args.profile_points)
-    result = identify(free, base, args.fit.split(","), onset=onset, options=opts,
+    result = identify(free, base, fit, onset=onset, options=opts,
                       seed=args.seed)
     if plot is not None:
         with atomic_output(plot) as tmp:

@@ -300,7 +300,7 @@ def _assess(problem: Problem, z_hat: np.ndarray, values: np.ndarray, lin: Linear
             reasons.append("the fit ended on the search bound")
         determined = not reasons
         if not determined:
-            hint = (" Add onset-test data (emva synth --kind onset, emva identify --onset) to "
+            hint = (" Add onset-test data (synth_onset; the onset argument of identify) to "
                     "determine static friction." if short(name) in ("Fs", "vs") else "")
             warnings.append(f"{short(name)} = {values[i]:.4g} is poorly determined by these "
                             f"data: {'; '.join(reasons)}.{hint}")

@@ -34,10 +34,10 @@ DEFAULT_FIT = ("Fc", "Fs", "vs", "b")
 _MODEL_SECTIONS = ("plant", "friction", "impact", "magnet")
 
 
-def resolve_names(names: Iterable[str], option: str = "--fit") -> tuple[str, ...]:
+def resolve_names(names: Iterable[str], option: str = "fit") -> tuple[str, ...]:
     """``"Fc"`` -> ``"friction.Fc"``; dotted names are checked against the schema.
 
-    ``option`` names the command-line option in the error messages.
+    ``option`` names the argument (or option) in the error messages.
     """
     numeric = {f"{s}.{k.name}" for s, keys in SCHEMA.items() for k in keys
                if k.kind is float}
@@ -80,7 +80,7 @@ class FitSpace:
     @classmethod
     def around(cls, params: Params, names: Sequence[str], bounds: float) -> FitSpace:
         if not (math.isfinite(bounds) and 0 < bounds < 1):
-            raise EmvaInputError(f"--bounds {bounds!r}: expected a fraction in (0, 1), "
+            raise EmvaInputError(f"bounds = {bounds!r}: expected a fraction in (0, 1), "
                                  f"e.g. 0.5 for ±50 %")
         names = resolve_names(names)
         base = np.array([float(params[n]) for n in names])
@@ -243,7 +243,7 @@ class Evaluator:
 
     def __init__(self, problem: Problem, workers: int = 1) -> None:
         if workers < 1:
-            raise EmvaInputError(f"--workers {workers}: expected at least 1")
+            raise EmvaInputError(f"workers = {workers}: expected at least 1")
         self.problem = problem
         self.workers = min(int(workers), os.cpu_count() or 1)
         self.evaluations = 0

@@ -61,7 +61,7 @@ class LaserSensor:
 
 def _check_duration(t_end: float) -> None:
     if not (math.isfinite(t_end) and t_end > 0):
-        raise EmvaInputError(f"--t-end = {t_end!r} s: expected a duration > 0")
+        raise EmvaInputError(f"t_end = {t_end!r} s: expected a duration > 0")
 
 
 def synth_free(params: Params, *, sensor: LaserSensor | None = None, t_end: float = 0.05,
