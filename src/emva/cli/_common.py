@@ -79,7 +79,9 @@ def print_json(obj: Any) -> None:
 PLOT_SUFFIXES = (".png", ".svg", ".pdf")
 
 # Domains shared by several commands (one definition each).
-GAIN = Number("N", 0.0, 1000.0)  # beyond the coil forces a larger gain only saturates
+# Gains of the key-on law: several times the largest coil force at mid-stroke of a
+# typical valve (the paper works in 0-30 N); beyond it the law only saturates.
+GAIN = Number("N", 0.0, 200.0)
 CURRENT = Number("A", 0.0, 1000.0, lo_open=True)
 FRACTION = Number("", 0.0, 1.0, lo_open=True, hi_open=True)
 SEED = Count(0, 2**32 - 1, "seed")

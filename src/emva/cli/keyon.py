@@ -25,7 +25,7 @@ def register(sub) -> None:
         "catch it on the stop.")
     add_param_args(p)
     p.add_argument("--K", type=GAIN, nargs="+", metavar="N", action=AtMost, max_items=1000,
-                   help="control gain(s) (N), at most 1000; several gains run in parallel")
+                   help="control gain(s) (N), at most 1000 of them; several gains run in parallel")
     p.add_argument("--target", choices=("open", "closed"), help="target stop "
                    "(default target.stop)")
     p.add_argument("--law", choices=("paper", "energy"), help="control law "

@@ -59,9 +59,12 @@ class LaserSensor:
         return np.clip(y, *self.range)
 
 
-def _check_duration(t_end: float) -> None:
+def _check_duration(t_end: float, sensor: LaserSensor) -> None:
     if not (math.isfinite(t_end) and t_end > 0):
         raise EmvaInputError(f"t_end = {t_end!r} s: expected a duration > 0")
+    if t_end * sensor.rate < 2:  # a record needs two samples after release
+        raise EmvaInputError(f"t_end = {t_end!r} s at the sensor rate {sensor.rate:g} Hz gives "
+                             f"fewer than 2 samples; expected t_end >= {2 / sensor.rate:g} s")
 
 
 def synth_free(params: Params, *, sensor: LaserSensor | None = None, t_end: float = 0.05,
@@ -69,7 +72,7 @@ def synth_free(params: Params, *, sensor: LaserSensor | None = None, t_end: floa
     """Free response released at rest from the closed stop at ``t = 0``, as
     the sensor sees it, after ``t_pre`` seconds of the valve held closed."""
     sensor = sensor or LaserSensor()
-    _check_duration(t_end)
+    _check_duration(t_end, sensor)
     t = sensor.times(-t_pre, t_end)
     pre = t < 0
     x_rel = params["plant.x_min"]
@@ -99,7 +102,7 @@ def synth_onset(params: Params, gains: Sequence[float] | None = None, *,
     ``K + k |offset| > Fs``.
     """
     sensor = sensor or LaserSensor()
-    _check_duration(t_end)
+    _check_duration(t_end, sensor)
     x_rest = params.x0 + offset
     if offset == 0 or not params["plant.x_min"] < x_rest < params["plant.x_max"]:
         raise EmvaInputError(f"onset offset = {offset:g} m: expected a small nonzero offset "
