@@ -30,6 +30,7 @@ __all__ = [
     "AtMost",
     "Count",
     "GainList",
+    "HelpFormatter",
     "InputFile",
     "NameList",
     "Number",
@@ -279,6 +280,26 @@ class InputFile:
         except OSError as exc:
             raise _bad(f"{text}: cannot read it ({exc.strerror or exc})") from None
         return text
+
+
+def help_suffix(t: object) -> str:
+    """What ``--help`` adds after an option's text: the domain of its kind."""
+    if isinstance(t, Number):
+        return f"in {t.domain}"
+    if isinstance(t, Count):
+        return f"{'odd, ' if t.odd else ''}{t.lo} to {t.hi}"
+    if isinstance(t, OutputFile):
+        return ", ".join(t.suffixes)
+    return ""
+
+
+class HelpFormatter(argparse.HelpFormatter):
+    """Each option's help ends with its allowed values, read from its kind."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = super()._get_help_string(action) or ""
+        extra = help_suffix(action.type)
+        return f"{text} [{extra}]" if extra else text
 
 
 class AtMost(argparse.Action):
