@@ -310,6 +310,18 @@ def test_a_closed_stdout_pipe_ends_quietly() -> None:
     assert proc.returncode == 141
 
 
+def test_every_option_has_help_stating_its_domain() -> None:
+    for command, parser in COMMANDS.items():
+        text = parser.format_help()
+        for action in parser._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                continue
+            assert action.help, (command, action.option_strings or action.dest)
+            if isinstance(action.type, kinds.Number):
+                assert f"in {action.type.domain}" in " ".join(text.split()), (
+                    command, action.option_strings)
+
+
 def test_number_domains_are_finite_and_state_their_unit() -> None:
     """Every numeric option has a finite upper bound, and a unit unless dimensionless."""
     dimensionless = {"--range", "--impact-energy", "--bounds"}

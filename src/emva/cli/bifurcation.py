@@ -28,12 +28,15 @@ def register(sub) -> None:
         "I-IV), each with its bracketing interval and method.")
     add_param_args(p)
     g = p.add_argument_group("sweep")
-    g.add_argument("--kmin", type=GAIN, default=0.0, metavar="N")
-    g.add_argument("--kmax", type=GAIN, default=30.0, metavar="N")
+    g.add_argument("--kmin", type=GAIN, default=0.0, metavar="N",
+                   help="first gain of the sweeps (default 0 N)")
+    g.add_argument("--kmax", type=GAIN, default=30.0, metavar="N",
+                   help="last gain of the sweeps (default 30 N)")
     g.add_argument("--dk", type=Number("N", 0.0, 100.0, lo_open=True), default=0.05,
                    metavar="N", help="gain step of the sweeps (default 0.05 N; at most "
                    "20000 gains per sweep)")
-    g.add_argument("--direction", choices=("forward", "backward", "both"), default="both")
+    g.add_argument("--direction", choices=("forward", "backward", "both"), default="both",
+                   help="sweep forward from rest, backward from x = 1 mm, or both (default)")
     g.add_argument("--imax", type=CURRENT, nargs="+", metavar="A", action=AtMost, max_items=20,
                    help="current limits (default magnet.Imax); several give Table III")
     g.add_argument("--transient", type=Number("s", 0.0, 10.0), default=0.3,

@@ -17,7 +17,7 @@ def register(sub) -> None:
     lst = ps.add_parser("list", help="list the shipped presets")
     lst.set_defaults(func=lambda a: print("\n".join(available_presets())))
     sch = ps.add_parser("schema", help="every key with unit, default and allowed range")
-    sch.add_argument("--json", action="store_true")
+    sch.add_argument("--json", action="store_true", help="print JSON instead of a table")
     sch.set_defaults(func=_schema)
 
 

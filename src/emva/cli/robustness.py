@@ -36,7 +36,8 @@ def register(sub) -> None:
     c.add_argument("--imax", type=CURRENT, metavar="A", help="current limit (A)")
     c.add_argument("--range", type=FRACTION, default=0.2, dest="rel",
                    help="relative variation (default 0.2)")
-    c.add_argument("--out", metavar="FILE.csv", type=OutputFile((".csv",)))
+    c.add_argument("--out", metavar="FILE.csv", type=OutputFile((".csv",)),
+                   help="write the corner table as CSV")
     add_output_args(c)
     c.set_defaults(func=run_corners)
     m = ps.add_parser("montecarlo", help="random parameter sets from a distribution file")
@@ -54,7 +55,8 @@ def register(sub) -> None:
                    help=f"number of samples (default: file, or 1000; at most {MAX_SAMPLES})")
     m.add_argument("--seed", type=SEED, help="random seed (default: file, or 0)")
     add_parallel_args(m)
-    m.add_argument("--out", metavar="FILE.csv", type=OutputFile((".csv",)))
+    m.add_argument("--out", metavar="FILE.csv", type=OutputFile((".csv",)),
+                   help="write the probability per gain as CSV")
     add_output_args(m)
     m.set_defaults(func=run_montecarlo)
 

@@ -23,7 +23,8 @@ def register(sub) -> None:
         "u = K sgn(v) without kick-off switched on at t = 0 from rest at x0 + --offset, one run "
         "per gain.")
     add_param_args(p)
-    p.add_argument("--kind", choices=("free", "onset"), default="free")
+    p.add_argument("--kind", choices=("free", "onset"), default="free",
+                   help="free response (default) or onset test")
     p.add_argument("--noise-std", type=Number("m", 0.0, 0.01), default=5e-6,
                    metavar="M", help="sensor noise standard deviation (m), default 5e-6")
     p.add_argument("--rate", type=Number("Hz", 0.0, 1e8, lo_open=True), default=50_000.0,

@@ -28,12 +28,15 @@ def register(sub) -> None:
                    default=[12.0, 14.0, 16.0, 18.0, 20.0], help="current limits (A)")
     p.add_argument("--tmax", type=Number("s", 0.0, 10.0, lo_open=True), metavar="S",
                    help="largest key-on time (s), default target.t_max")
-    p.add_argument("--target", choices=("open", "closed"))
+    p.add_argument("--target", choices=("open", "closed"), help="target stop (default "
+                   "target.stop)")
     p.add_argument("--impact-energy", type=FRACTION, default=0.05,
                    metavar="FRACTION", help="largest steady impact energy as a fraction of "
                    "the spring energy at the stop (default 0.05)")
-    p.add_argument("--kmin", type=GAIN, default=14.0, metavar="N")
-    p.add_argument("--kmax", type=GAIN, default=32.0, metavar="N")
+    p.add_argument("--kmin", type=GAIN, default=14.0, metavar="N",
+                   help="first gain of the scan (default 14 N)")
+    p.add_argument("--kmax", type=GAIN, default=32.0, metavar="N",
+                   help="last gain of the scan (default 32 N)")
     p.add_argument("--dk", type=Number("N", 0.0, 100.0, lo_open=True), default=0.5,
                    metavar="N", help="scan step (N; at most 20000 gains)")
     p.add_argument("--tol", type=Number("N", 0.0, 10.0, lo_open=True), default=0.01,
