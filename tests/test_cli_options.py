@@ -240,6 +240,7 @@ def test_negative_numbers_in_exponent_notation_are_values() -> None:
     (["keyon", "--K", "1e308", "--plot", "k.png"], "--K"),
     (["synth", "--kind", "onset", "--gains", "", "--out", "s.csv"], "--gains"),
     (["bifurcation", "--dk", "1e-9"], "3e+10 gains"),
+    (["bifurcation", "--dk", "0.002", "--samples", "10000"], "Poincaré points"),
     (["tune", "--dk", "1e-9"], "gains"),
     (["robustness", "montecarlo", "DIST", "--dk", "1e-6"], "gains"),
     (["robustness", "montecarlo", "DIST", "--K", "20", "--dk", "1"], "contradict"),

@@ -17,6 +17,9 @@ from ._common import (
 )
 from ._types import AtMost, Count, Number, OutputFile, grid_size
 
+# Poincaré points of one command (a table of 7 columns): bounded to stay in memory.
+MAX_POINTS = 10_000_000
+
 
 def register(sub) -> None:
     p = sub.add_parser(
@@ -68,9 +71,15 @@ def run(args) -> int:
         raise EmvaInputError("--out writes the sweep's points: drop --no-sweep")
     if args.digital and args.no_sweep:
         raise EmvaInputError("--digital compares brute-force sweeps: drop --no-sweep")
-    grid_size(args.kmin, args.kmax, args.dk)
-    params = params_from_args(args)
+    gains = grid_size(args.kmin, args.kmax, args.dk)
     directions = ("forward", "backward") if args.direction == "both" else (args.direction,)
+    points = gains * args.samples * len(directions) * len(args.imax or [None])
+    if not args.no_sweep and points > MAX_POINTS:
+        raise EmvaInputError(
+            f"--samples {args.samples} x {gains} gains x {len(directions)} direction(s) x "
+            f"{len(args.imax or [None])} current limit(s) gives {points:.3g} Poincaré points; "
+            f"at most {MAX_POINTS:.0e} (lower --samples or raise --dk)")
+    params = params_from_args(args)
     sweep = None if args.no_sweep else SweepOptions(
         kmin=args.kmin, kmax=args.kmax, dk=args.dk, transient=args.transient,
         samples=args.samples)

@@ -26,10 +26,10 @@ def register(sub) -> None:
         "the sliding bifurcation, the separatrix through the edge of the set.")
     add_param_args(p)
     p.add_argument("--K", type=GAIN, nargs="+", required=True, metavar="N", action=AtMost,
-                   max_items=100, help="gains, e.g. --K 4.4 4.8 14 19.45 30 (at most 100)")
+                   max_items=50, help="gains, e.g. --K 4.4 4.8 14 19.45 30 (at most 50)")
     p.add_argument("--t-end", type=Number("s", 0.0, 10.0, lo_open=True), default=0.08,
                    metavar="S", help="length of each trajectory (default 0.08 s)")
-    p.add_argument("--samples", type=Count(2, 100_000, "samples"), default=4000,
+    p.add_argument("--samples", type=Count(2, 20_000, "samples"), default=4000,
                    help="samples per trajectory (default 4000)")
     p.add_argument("--no-cycles", action="store_true",
                    help="trajectories only (skip the return-map analysis)")
