@@ -143,8 +143,9 @@ def _cases(files: dict[str, Path]):
         base = _base(command, files)
         for action in _valued(parser):
             opt = action.option_strings[0] if action.option_strings else None
+            arity = action.nargs if isinstance(action.nargs, int) else 1  # --range LO HI
             for bad in bad_values(action, files):
-                yield command, base, action, opt, [bad]
+                yield command, base, action, opt, [bad] * arity
             if isinstance(action, kinds.AtMost):
                 yield command, base, action, opt, [_a_good_value(action)] * (
                     action.max_items + 1)

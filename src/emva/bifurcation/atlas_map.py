@@ -77,7 +77,7 @@ def _read(path: Path) -> list[dict]:
     table = pq.read_table(path)
     missing = [c for c in COLUMNS if c not in table.column_names]
     if missing:
-        raise EmvaInputError(f"--out {path}: not an atlas map store (no {', '.join(missing)})")
+        raise EmvaInputError(f"store {path}: not an atlas map store (no {', '.join(missing)})")
     return table.to_pylist()
 
 
@@ -114,7 +114,7 @@ def brute_force_map(params: Params, param: str, p_values, k_values, *,
     if path is not None and path.exists():
         for r in _read(path):
             if r["digest"] != digest or r["param"] != second.name:
-                raise EmvaInputError(f"--out {path}: the store holds a map of {r['param']} for "
+                raise EmvaInputError(f"store {path}: the store holds a map of {r['param']} for "
                                      "another parameter set; give a new file")
             done[_key(r["p"], r["K"])] = r
     reused = sum(1 for p in p_values for K in k_values if _key(p, K) in done)

@@ -98,6 +98,11 @@ def finite_float(name: str) -> Number:
     return Number("", -1e12, 1e12)
 
 
+def positive_int(name: str) -> Count:
+    """A whole number >= 1; prefer a :class:`Count` with its bound and what it counts."""
+    return Count(1, 10**9)
+
+
 def check_output_path(path: str | Path | None, suffixes: tuple[str, ...],
                       what: str) -> Path | None:
     """Refuse an unusable output path before any work starts (prefer an

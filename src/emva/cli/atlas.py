@@ -4,21 +4,20 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._files import atomic_output
 from ..bifurcation import make_runner
 from ..bifurcation.atlas import CURVES, AtlasOptions, design_atlas
 from ..bifurcation.atlas_map import brute_force_map
 from ..errors import EmvaInputError
 from ._common import (
-    PLOT_SUFFIXES,
+    GAIN,
     add_output_args,
+    add_parallel_args,
     add_param_args,
-    check_output_path,
-    finite_float,
     params_from_args,
-    positive_float,
     print_json,
 )
-from .bifurcation import add_parallel_args, positive_int
+from ._types import Count, Number, OutputFile, Text
 
 
 def register(sub) -> None:
@@ -32,19 +31,22 @@ def register(sub) -> None:
         "brute-force K x p map classified by the simulator alone.")
     add_param_args(p)
     p.add_argument("--param", default="friction.scale", metavar="KEY",
+                   type=Text("a parameter key such as friction.Fc"),
                    help="second parameter: friction.scale (Fc, Fs, b together), magnet.Imax "
                    "or any numeric key such as friction.Fc, plant.k, impact.r")
-    p.add_argument("--range", nargs=2, type=finite_float("--range"), default=(0.6, 1.4),
+    p.add_argument("--range", nargs=2, type=Number("", -1e9, 1e9), default=(0.6, 1.4),
                    metavar=("LO", "HI"), help="range of the second parameter (default 0.6 1.4)")
     p.add_argument("--curves", nargs="+", choices=CURVES, metavar="NAME",
                    help=f"landmarks to continue (default all: {', '.join(CURVES)})")
-    p.add_argument("--kmin", type=positive_float("--kmin"), default=0.0, metavar="N")
-    p.add_argument("--kmax", type=positive_float("--kmax"), default=30.0, metavar="N")
-    p.add_argument("--tol", type=positive_float("--tol"), default=1e-4, metavar="N",
+    p.add_argument("--kmin", type=GAIN, default=0.0, metavar="N",
+                   help="least gain of the continuation (default 0 N)")
+    p.add_argument("--kmax", type=GAIN, default=30.0, metavar="N",
+                   help="largest gain of the continuation (default 30 N)")
+    p.add_argument("--tol", type=Number("N", 0.0, 1.0, lo_open=True), default=1e-4, metavar="N",
                    help="width of each curve point's bracket (default 1e-4 N)")
-    p.add_argument("--map", nargs=2, type=positive_int("--map"), metavar=("NK", "NP"),
+    p.add_argument("--map", nargs=2, type=Count(1, 1000, "grid points"), metavar=("NK", "NP"),
                    help="also a brute-force map of NK gains x NP values of the parameter")
-    p.add_argument("--out", metavar="FILE.parquet",
+    p.add_argument("--out", metavar="FILE.parquet", type=OutputFile((".parquet",)),
                    help="store of the map (resumable: finished cells are not recomputed)")
     add_parallel_args(p)
     add_output_args(p)
@@ -52,9 +54,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    params = params_from_args(args)
-    plot = check_output_path(args.plot, PLOT_SUFFIXES, "--plot")
-    out = check_output_path(args.out, (".parquet",), "--out")
+    plot, out = args.plot, args.out
     if out is not None and args.map is None:
         raise EmvaInputError("--out stores the brute-force map: add --map NK NP")
     if args.kmax <= args.kmin:
@@ -62,6 +62,7 @@ def run(args) -> int:
     lo, hi = args.range
     if lo >= hi:
         raise EmvaInputError(f"--range {lo:g} {hi:g}: expected the lower value first")
+    params = params_from_args(args)
     opts = AtlasOptions((lo, hi), tuple(args.curves or CURVES), kmin=args.kmin,
                         kmax=args.kmax, tol=args.tol)
     with make_runner(args.workers, args.scheduler) as runner:
@@ -73,7 +74,8 @@ def run(args) -> int:
                                    runner=runner)
             result = result.with_map(amap)
     if plot is not None:
-        result.plot(plot)
+        with atomic_output(plot) as tmp:
+            result.plot(tmp)
     if args.json:
         print_json(result.to_dict())
         return 0

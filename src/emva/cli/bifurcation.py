@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from .._files import atomic_output
-from ..bench import compare_diagrams
 from ..bifurcation import OrbitOptions, SweepOptions, bifurcation_analysis, make_runner
 from ..errors import EmvaInputError
 from ._common import (
@@ -13,6 +12,7 @@ from ._common import (
     add_parallel_args,
     add_param_args,
     params_from_args,
+    positive_int,  # noqa: F401  (importable from here, as before)
     print_json,
 )
 from ._types import AtMost, Count, Number, OutputFile, grid_size
@@ -89,7 +89,7 @@ def run(args) -> int:
                                      sweep=sweep, orbits=orbits, runner=runner)
     bench = []
     if args.digital:
-        from ..digital import compare_diagrams  # the bench's modules load only when asked
+        from ..bench import compare_diagrams  # the bench's modules load only when asked
 
         bench = [compare_diagrams(d.params, d.table, directions, sweep, imax=d.imax)
                  for d in study.diagrams]
