@@ -90,6 +90,8 @@ def _resolve(node: ast.ImportFrom, module: str, is_package: bool) -> list[str]:
         base = ".".join(pkg + ([node.module] if node.module else []))
     out = []
     for alias in node.names:  # ``from . import bench`` names a module
+        if base == "emva" and alias.name.startswith("__"):
+            continue  # the package's own metadata (``__version__``), loaded first anyway
         sub = f"{base}.{alias.name}"
         rel = Path(*sub.split("."))
         if (SRC.parent / rel).is_dir() or (SRC.parent / rel).with_suffix(".py").exists():
@@ -171,6 +173,8 @@ def test_the_bench_analyses_are_in_the_analysis_layer() -> None:
     ("emva.digital", "def __getattr__(name):\n    from .. import bench", False),
     ("emva.simulate", "def __getattr__(name):\n    from . import bench", True),
     ("emva.keyon", "from .simulate import simulate\nimport emva.errors", False),
+    ("emva.bifurcation.study", "def f():\n    from .. import __version__", False),
+    ("emva.bifurcation.study", "from .. import keyon, report", True),
 ])
 def test_the_checker_catches_a_wrong_import(module: str, source: str, caught: bool) -> None:
     assert bool(violations(module, source, is_package=module == "emva.digital")) == caught

@@ -20,9 +20,9 @@ import numpy as np
 
 from ..errors import EmvaInputError
 from ..params import Params
+from ..runner import Runner, serial
 from ..simulate import Plant
 from .brute import BruteOptions, classify_gain
-from .parallel import Runner, SerialRunner
 from .second import SecondParameter
 
 __all__ = ["AtlasMap", "COLUMNS", "brute_force_map"]
@@ -123,15 +123,19 @@ def brute_force_map(params: Params, param: str, p_values, k_values, *,
         todo = [K for K in k_values if _key(p, K) not in done]
         if todo:
             tasks.append((params, second, p, todo, brute, digest))
-    runner = runner or SerialRunner()
+    runner = serial(runner)
     size = batch or max(1, 2 * getattr(runner, "workers", 1))
     computed = 0
-    for i in range(0, len(tasks), size):
-        for rows in runner.map(_row_task, tasks[i:i + size]):
-            for r in rows:
-                done[_key(r["p"], r["K"])] = r
-                computed += 1
-        if path is not None:
-            _write(path, sorted(done.values(), key=lambda r: (r["p"], r["K"])))
+    # one stage for the whole map, counted per row of cells; its batches run inside it
+    with runner.progress.stage("atlas map", len(tasks), "row") as stage:
+        for i in range(0, len(tasks), size):
+            batch_rows = runner.map(_row_task, tasks[i:i + size], stage="atlas map")
+            for rows in batch_rows:
+                for r in rows:
+                    done[_key(r["p"], r["K"])] = r
+                    computed += 1
+            stage.advance(len(batch_rows))
+            if path is not None:
+                _write(path, sorted(done.values(), key=lambda r: (r["p"], r["K"])))
     rows = tuple(done[_key(p, K)] for p in p_values for K in k_values)
     return AtlasMap(rows, computed, reused)

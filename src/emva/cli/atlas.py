@@ -5,17 +5,18 @@ from __future__ import annotations
 import numpy as np
 
 from .._files import atomic_output
-from ..bifurcation import make_runner
 from ..bifurcation.atlas import CURVES, AtlasOptions, design_atlas
 from ..bifurcation.atlas_map import brute_force_map
 from ..errors import EmvaInputError
 from ._common import (
     GAIN,
     add_output_args,
-    add_parallel_args,
     add_param_args,
+    add_run_args,
     params_from_args,
     print_json,
+    runner_from_args,
+    with_timings,
 )
 from ._types import Count, Number, OutputFile, Text
 
@@ -48,7 +49,7 @@ def register(sub) -> None:
                    help="also a brute-force map of NK gains x NP values of the parameter")
     p.add_argument("--out", metavar="FILE.parquet", type=OutputFile((".parquet",)),
                    help="store of the map (resumable: finished cells are not recomputed)")
-    add_parallel_args(p)
+    add_run_args(p)
     add_output_args(p)
     p.set_defaults(func=run)
 
@@ -65,7 +66,7 @@ def run(args) -> int:
     params = params_from_args(args)
     opts = AtlasOptions((lo, hi), tuple(args.curves or CURVES), kmin=args.kmin,
                         kmax=args.kmax, tol=args.tol)
-    with make_runner(args.workers, args.scheduler) as runner:
+    with runner_from_args(args) as runner:
         result = design_atlas(params, args.param, opts, runner=runner)
         if args.map is not None:
             nk, n_p = args.map
@@ -77,7 +78,7 @@ def run(args) -> int:
         with atomic_output(plot) as tmp:
             result.plot(tmp)
     if args.json:
-        print_json(result.to_dict())
+        print_json(with_timings(result.to_dict(), runner))
         return 0
     d = result.to_dict()
     print(f"{result.second.label()} in [{lo:g}, {hi:g}] (nominal {result.second.nominal:g}); "

@@ -3,17 +3,19 @@
 from __future__ import annotations
 
 from .._files import atomic_output
-from ..bifurcation import OrbitOptions, SweepOptions, bifurcation_analysis, make_runner
+from ..bifurcation import OrbitOptions, SweepOptions, bifurcation_analysis
 from ..errors import EmvaInputError
 from ._common import (
     CURRENT,
     GAIN,
     add_output_args,
-    add_parallel_args,
     add_param_args,
+    add_run_args,
     params_from_args,
     positive_int,  # noqa: F401  (importable from here, as before)
     print_json,
+    runner_from_args,
+    with_timings,
 )
 from ._types import AtMost, Count, Number, OutputFile, grid_size
 
@@ -55,10 +57,11 @@ def register(sub) -> None:
                    "docs/digital.md) on the same grid and report the landmark shifts; with "
                    "--plot FILE also FILE-digital-<Imax>A with the bench over the ideal "
                    "diagram (Fig. 15)")
-    add_parallel_args(p)
+    add_run_args(p)
     p.add_argument("--out", metavar="FILE", type=OutputFile((".csv", ".parquet")),
                    help="Poincaré points as a tidy table "
-                   "(imax, direction, K, kind, x, v, t): .csv or .parquet")
+                   "(imax, direction, K, kind, x, v, t): .csv, or .parquet (written sweep "
+                   "by sweep; a rerun with the same inputs keeps the finished sweeps)")
     p.add_argument("--table-iii", metavar="FILE.csv", type=OutputFile((".csv",)),
                    help="landmarks and regions per current limit as CSV (Table III)")
     add_output_args(p)
@@ -84,18 +87,23 @@ def run(args) -> int:
         kmin=args.kmin, kmax=args.kmax, dk=args.dk, transient=args.transient,
         samples=args.samples)
     orbits = OrbitOptions(kmax=max(30.0, args.kmax), tol=args.tol)
-    with make_runner(args.workers, args.scheduler) as runner:
+    store = out if out is not None and out.suffix.lower() == ".parquet" else None
+    with runner_from_args(args) as runner:
         study = bifurcation_analysis(params, imax=args.imax, directions=directions,
-                                     sweep=sweep, orbits=orbits, runner=runner)
+                                     sweep=sweep, orbits=orbits, runner=runner, store=store)
     bench = []
     if args.digital:
         from ..bench import compare_diagrams  # the bench's modules load only when asked
 
-        bench = [compare_diagrams(d.params, d.table, directions, sweep, imax=d.imax)
-                 for d in study.diagrams]
+        with runner.progress.stage("digital sweeps", len(study.diagrams), "diagram") as st:
+            for d in study.diagrams:
+                bench.append(compare_diagrams(d.params, d.table, directions, sweep,
+                                              imax=d.imax))
+                st.advance()
     if out is not None:
-        with atomic_output(out) as tmp:
-            study.write(tmp)
+        if store is None:  # the Parquet store is written as the sweeps finish
+            with atomic_output(out) as tmp:
+                study.write(tmp)
         for b in bench:
             with atomic_output(out.with_name(f"{out.stem}-digital-{b.imax:g}A{out.suffix}")) \
                     as tmp:
@@ -119,7 +127,7 @@ def run(args) -> int:
         rows = study.to_dict()
         for row, b in zip(rows, bench, strict=False):
             row["digital"] = b.to_dict()
-        print_json(rows)
+        print_json(with_timings(rows, runner))
         return 0
     for d in study.diagrams:
         print(f"Imax = {d.imax:g} A")

@@ -10,10 +10,12 @@ from ._common import (
     PLOT_SUFFIXES,
     SEED,
     add_output_args,
-    add_parallel_args,
     add_param_args,
+    add_run_args,
     params_from_args,
     print_json,
+    runner_from_args,
+    with_timings,
 )
 from ._types import Count, InputFile, NameList, OutputFile, refuse_together
 
@@ -45,7 +47,6 @@ def register(sub) -> None:
     p.add_argument("--no-ga", action="store_true",
                    help="skip the genetic algorithm: Levenberg-Marquardt from the base set "
                    "(refuses --population and --generations)")
-    add_parallel_args(p, scheduler=False, default_workers=2)
     p.add_argument("--profile-points", type=Count(0, 1000, "points"), default=9,
                    help="grid of each profile of J (0: no profiles)")
     p.add_argument("--out", metavar="FITTED.toml", type=OutputFile((".toml",)),
@@ -54,6 +55,7 @@ def register(sub) -> None:
                    help="write the fitted table as CSV")
     p.add_argument("--profiles-plot", metavar="FILE.png", type=OutputFile(PLOT_SUFFIXES),
                    help="write the profiles of J")
+    add_run_args(p)
     add_output_args(p)
     p.set_defaults(func=run)
 
@@ -70,10 +72,10 @@ def run(args) -> int:
     generations = 25 if args.generations is None else args.generations
     ga = None if args.no_ga else GAOptions(population=population, generations=generations,
                                            parents=max(2, population // 3))
-    opts = FitOptions(bounds=args.bounds, ga=ga, workers=args.workers,
-                      profile_points=args.profile_points)
-    result = identify(free, base, fit, onset=onset, options=opts,
-                      seed=args.seed)
+    opts = FitOptions(bounds=args.bounds, ga=ga, profile_points=args.profile_points)
+    with runner_from_args(args) as runner:
+        result = identify(free, base, fit, onset=onset, options=opts, seed=args.seed,
+                          runner=runner)
     if plot is not None:
         with atomic_output(plot) as tmp:
             result.plot(tmp)
@@ -86,7 +88,7 @@ def run(args) -> int:
     if out is not None:
         write_text_atomic(out, result.to_toml())
     if args.json:
-        print_json(result.to_dict())
+        print_json(with_timings(result.to_dict(), runner))
         return 0
     print(result.table())
     print(f"J = {result.J:.4g} m^2 s (base set: {result.J_base:.4g}); residual std "

@@ -5,15 +5,17 @@ from __future__ import annotations
 import csv
 
 from .._files import atomic_output
-from ..bifurcation import OrbitOptions, analyse_orbits, make_runner, phase_portraits
+from ..bifurcation import OrbitOptions, analyse_orbits, phase_portraits
 from ..plotting.bifurcation import plot_phase_portraits
 from ._common import (
     GAIN,
     add_output_args,
-    add_parallel_args,
     add_param_args,
+    add_run_args,
     params_from_args,
     print_json,
+    runner_from_args,
+    with_timings,
 )
 from ._types import AtMost, Count, Number, OutputFile
 
@@ -33,7 +35,7 @@ def register(sub) -> None:
                    help="samples per trajectory (default 4000)")
     p.add_argument("--no-cycles", action="store_true",
                    help="trajectories only (skip the return-map analysis)")
-    add_parallel_args(p)
+    add_run_args(p)
     p.add_argument("--out", metavar="FILE.csv", type=OutputFile((".csv",)),
                    help="every curve as CSV: K, curve, role, x, v")
     add_output_args(p)
@@ -44,10 +46,12 @@ def run(args) -> int:
     params = params_from_args(args)
     plot, out = args.plot, args.out
     orbits = None
-    if not args.no_cycles:
-        orbits = analyse_orbits(params, OrbitOptions(kmax=max(30.0, max(args.K) + 1.0),
-                                                     describing_points=10))
-    with make_runner(args.workers, args.scheduler) as runner:
+    with runner_from_args(args) as runner:
+        if not args.no_cycles:
+            with runner.progress.stage("return map", 1, "analysis") as st:
+                orbits = analyse_orbits(params, OrbitOptions(
+                    kmax=max(30.0, max(args.K) + 1.0), describing_points=10))
+                st.advance()
         portraits = phase_portraits(params, args.K, t_end=args.t_end, samples=args.samples,
                                     orbits=orbits, runner=runner)
     if out is not None:
@@ -62,7 +66,7 @@ def run(args) -> int:
         with atomic_output(plot) as tmp:
             plot_phase_portraits(portraits, tmp)
     if args.json:
-        print_json([pp.to_dict() for pp in portraits])
+        print_json(with_timings([pp.to_dict() for pp in portraits], runner))
         return 0
     for pp in portraits:
         eq = pp.equilibrium

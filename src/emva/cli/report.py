@@ -3,7 +3,14 @@
 from __future__ import annotations
 
 from ..report import build_report
-from ._common import add_parallel_args, add_param_args, params_from_args, print_json
+from ._common import (
+    add_param_args,
+    add_run_args,
+    params_from_args,
+    print_json,
+    runner_from_args,
+    with_timings,
+)
 from ._types import OutputFolder
 
 
@@ -19,7 +26,7 @@ def register(sub) -> None:
                    help="output folder (report)")
     p.add_argument("--quick", action="store_true",
                    help="coarser grids and fewer samples (under two minutes)")
-    add_parallel_args(p, scheduler=False)
+    add_run_args(p, scheduler=False)
     p.add_argument("--json", action="store_true", help="print a summary as JSON")
     p.set_defaults(func=run)
 
@@ -27,12 +34,15 @@ def register(sub) -> None:
 def run(args) -> int:
     params = params_from_args(args)  # bad parameters fail before any work
     out = args.out  # checked while parsing: a writable folder, or one that can be made
-    result = build_report(params, out, quick=args.quick, workers=args.workers)
+    with runner_from_args(args) as runner:
+        say = None if args.quiet else runner.progress.message
+        result = build_report(params, out, quick=args.quick, runner=runner, progress=say)
     if args.json:
-        print_json({"index": str(result.index), "computed": result.computed,
-                    "reused": result.reused, "seconds": result.seconds,
-                    "comparison": {"columns": result.comparison.columns,
-                                   "rows": result.comparison.rows}})
+        print_json(with_timings({
+            "index": str(result.index), "computed": result.computed,
+            "reused": result.reused, "seconds": result.seconds,
+            "comparison": {"columns": result.comparison.columns,
+                           "rows": result.comparison.rows}}, runner))
     else:
         print(f"report written: {result.index}")
         print(f"  figures: {out / 'figures'}   tables: {out / 'tables'}")

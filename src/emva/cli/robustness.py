@@ -15,10 +15,12 @@ from ._common import (
     GAIN,
     SEED,
     add_output_args,
-    add_parallel_args,
     add_param_args,
+    add_run_args,
     params_from_args,
     print_json,
+    runner_from_args,
+    with_timings,
 )
 from ._types import AtMost, Count, InputFile, Number, OutputFile, grid_size, refuse_together
 
@@ -38,6 +40,7 @@ def register(sub) -> None:
                    help="relative variation (default 0.2)")
     c.add_argument("--out", metavar="FILE.csv", type=OutputFile((".csv",)),
                    help="write the corner table as CSV")
+    add_run_args(c)
     add_output_args(c)
     c.set_defaults(func=run_corners)
     m = ps.add_parser("montecarlo", help="random parameter sets from a distribution file")
@@ -54,9 +57,13 @@ def register(sub) -> None:
     m.add_argument("--samples", type=Count(1, MAX_SAMPLES, "samples"),
                    help=f"number of samples (default: file, or 1000; at most {MAX_SAMPLES})")
     m.add_argument("--seed", type=SEED, help="random seed (default: file, or 0)")
-    add_parallel_args(m)
-    m.add_argument("--out", metavar="FILE.csv", type=OutputFile((".csv",)),
-                   help="write the probability per gain as CSV")
+    m.add_argument("--chunk", type=Count(1, MAX_SAMPLES, "samples"), default=50,
+                   help="samples per task (default 50)")
+    m.add_argument("--out", metavar="FILE", type=OutputFile((".csv", ".parquet")),
+                   help="the probability table (.csv), or every sample (.parquet: written "
+                   "chunk by chunk; a rerun with the same inputs continues where an "
+                   "interrupted one stopped)")
+    add_run_args(m)
     add_output_args(m)
     m.set_defaults(func=run_montecarlo)
 
@@ -72,10 +79,11 @@ def _write(result, out, plot) -> None:
 
 def run_corners(args) -> int:
     params = params_from_args(args)
-    result = friction_corners(params, args.K, imax=args.imax, rel=args.rel)
+    with runner_from_args(args) as runner:
+        result = friction_corners(params, args.K, imax=args.imax, rel=args.rel, runner=runner)
     _write(result, args.out, args.plot)
     if args.json:
-        print_json(result.to_dict())
+        print_json(with_timings(result.to_dict(), runner))
         return 0
     print(f"K = {result.K:g} N, Imax = {result.imax:g} A, friction ±{result.rel:.0%}")
     print(f"{'case':>8} {'Fc':>6} {'Fs':>6} {'vs':>7} {'b':>6} {'t_k (ms)':>9} spec")
@@ -97,22 +105,22 @@ def run_montecarlo(args) -> int:
     params = params_from_args(args)
     if args.imax is not None:
         params = params.replace({"magnet.Imax": args.imax})
+    plot, out = args.plot, args.out
     dists, settings = load_distributions(args.dist, params)
     gains = args.K or list(np.arange(kmin, kmax + 0.5 * dk, dk))
     samples = args.samples or settings.get("samples", 1000)
     if samples > MAX_SAMPLES:
         raise EmvaInputError(f"{args.dist}: samples = {samples}: at most {MAX_SAMPLES}")
     seed = args.seed if args.seed is not None else settings.get("seed", 0)
-
-    def progress(done: int, total: int) -> None:
-        print(f"\r{done}/{total} chunks", end="" if done < total else "\n", file=sys.stderr)
-
-    result = monte_carlo(params, dists, gains, samples=samples, seed=seed,
-                         workers=args.workers, scheduler=args.scheduler,
-                         progress=None if args.json else progress)
-    _write(result, args.out, args.plot)
+    store = out if out is not None and out.suffix.lower() == ".parquet" else None
+    with runner_from_args(args) as runner:
+        result = monte_carlo(params, dists, gains, samples=samples, seed=seed,
+                             chunk=args.chunk, runner=runner, store=store)
+    if result.settings.get("notice"):
+        print(f"emva: {result.settings['notice']}", file=sys.stderr)
+    _write(result, out if store is None else None, plot)
     if args.json:
-        print_json(result.to_dict())
+        print_json(with_timings(result.to_dict(), runner))
         return 0
     lo, hi = result.band
     print(f"{result.ok.shape[0]} samples (seed {result.seed}, {result.rejected} redrawn)")
@@ -120,4 +128,7 @@ def run_montecarlo(args) -> int:
     for k, p, a, b in zip(result.gains, result.probability, lo, hi, strict=True):
         print(f"{k:7.2f} {p:8.3f}   [{a:.3f}, {b:.3f}]")
     print(f"best gain: {result.best_gain:g} N")
+    if store is not None:
+        print(f"samples: {store} ({result.settings['resumed']} of {result.ok.shape[0]} "
+              "from an earlier run)")
     return 0

@@ -6,7 +6,17 @@ from .._files import atomic_output
 from ..errors import EmvaInputError
 from ..identification.problem import resolve_names
 from ..sensitivity import DEFAULT_NAMES, FRICTION_NAMES, sensitivity_analysis
-from ._common import FRACTION, SEED, add_output_args, add_param_args, params_from_args, print_json
+from ._common import (
+    FRACTION,
+    SEED,
+    add_output_args,
+    add_param_args,
+    add_run_args,
+    params_from_args,
+    print_json,
+    runner_from_args,
+    with_timings,
+)
 from ._types import Count, NameList, Number, OutputFile
 
 
@@ -42,6 +52,7 @@ def register(sub) -> None:
     p.add_argument("--seed", type=SEED, default=0, help="seed of the Sobol sampling")
     p.add_argument("--out", metavar="FILE.csv", type=OutputFile((".csv",)),
                    help="write the index table as CSV")
+    add_run_args(p)
     add_output_args(p)
     p.set_defaults(func=run)
 
@@ -56,9 +67,10 @@ def run(args) -> int:
     params = params_from_args(args)
     names = resolve_names(args.names.split(","), "--names")
     together = resolve_names(args.together.split(","), "--together")
-    res = sensitivity_analysis(params, names, range_=args.range, steps=args.steps,
-                               together=together, sobol_n=args.sobol, t_end=args.t_end,
-                               rate=args.rate, seed=args.seed)
+    with runner_from_args(args) as runner:
+        res = sensitivity_analysis(params, names, range_=args.range, steps=args.steps,
+                                   together=together, sobol_n=args.sobol, t_end=args.t_end,
+                                   rate=args.rate, seed=args.seed, runner=runner)
     if plot is not None:
         with atomic_output(plot) as tmp:
             res.plot(tmp)
@@ -66,7 +78,7 @@ def run(args) -> int:
         with atomic_output(out) as tmp:
             res.to_csv(tmp)
     if args.json:
-        print_json(res.to_dict())
+        print_json(with_timings(res.to_dict(), runner))
         return 0
     print(f"index (6) in % over {res.settings['t_end'] * 1e3:.1f} ms of free oscillation")
     print(res.table())

@@ -9,10 +9,12 @@ from ._common import (
     FRACTION,
     GAIN,
     add_output_args,
-    add_parallel_args,
     add_param_args,
+    add_run_args,
     params_from_args,
     print_json,
+    runner_from_args,
+    with_timings,
 )
 from ._types import AtMost, Number, OutputFile, grid_size
 
@@ -42,9 +44,9 @@ def register(sub) -> None:
     p.add_argument("--tol", type=Number("N", 0.0, 10.0, lo_open=True), default=0.01,
                    metavar="N",
                    help="bisection tolerance on the interval ends (N)")
-    add_parallel_args(p, scheduler=False)
     p.add_argument("--out", metavar="FILE.csv", type=OutputFile((".csv",)),
                    help="write Table IV as CSV")
+    add_run_args(p)
     add_output_args(p)
     p.set_defaults(func=run)
 
@@ -53,9 +55,11 @@ def run(args) -> int:
     grid_size(args.kmin, args.kmax, args.dk)
     params = params_from_args(args)
     plot, out = args.plot, args.out
-    result = tune(params, args.imax, t_max=args.tmax, target=args.target,
-                  k_range=(args.kmin, args.kmax), dk=args.dk, tol=args.tol,
-                  limit=ImpactLimit(energy_fraction=args.impact_energy), workers=args.workers)
+    limit = ImpactLimit(energy_fraction=args.impact_energy)
+    with runner_from_args(args) as runner:
+        result = tune(params, args.imax, t_max=args.tmax, target=args.target,
+                      k_range=(args.kmin, args.kmax), dk=args.dk, tol=args.tol,
+                      limit=limit, runner=runner)
     if out is not None:
         with atomic_output(out) as tmp:
             result.to_csv(tmp)
@@ -63,7 +67,7 @@ def run(args) -> int:
         with atomic_output(plot) as tmp:
             result.plot(tmp)
     if args.json:
-        print_json(result.to_dict())
+        print_json(with_timings(result.to_dict(), runner))
         return 0
     print(f"key-on spec: t_n = {result.t_n * 1e3:.2f} ms <= t_k <= {result.t_max * 1e3:.0f} ms; "
           f"steady impact speed <= {result.speed_limit:.3f} m/s "
