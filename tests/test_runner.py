@@ -97,17 +97,15 @@ def test_runner_choices():
 @pytest.mark.parametrize("command", [
     ["keyon", "--K", "20", "21"], ["tune", "--imax", "18"], ["bifurcation", "--no-sweep"],
     ["portrait", "--K", "20"], ["robustness", "corners"], ["sensitivity"],
-    ["report", "--quick"], ["identify", "free.csv"],
+    ["report", "--quick"], ["identify", __file__],  # any readable file: --workers fails first
 ])
 @pytest.mark.parametrize("workers", ["0", "-2"])
 def test_workers_below_one_is_one_line_and_exit_2(command, workers, capsys):
     from emva.cli import main
 
-    with pytest.raises(SystemExit) as exc:
-        main([*command, "--workers", workers])
-    assert exc.value.code == 2
+    assert main([*command, "--workers", workers]) == 2  # refused while parsing
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "--workers" in err[0] and "at least 1" in err[0]
+    assert len(err) == 1 and "--workers" in err[0] and "in [1, 1024]" in err[0]
 
 
 def test_an_unreachable_scheduler_is_one_line_before_any_work(tmp_path, capsys):
@@ -122,7 +120,8 @@ def test_an_unreachable_scheduler_is_one_line_before_any_work(tmp_path, capsys):
     assert err == [err[0]] and err[0].startswith("emva: error: --scheduler tcp://127.0.0.1:1")
     assert not out.exists() and not (tmp_path / "mc.parquet.partial").exists()
     assert main(["bifurcation", "--no-sweep", "--scheduler", "nonsense"]) == 2
-    assert "--scheduler nonsense: cannot connect" in capsys.readouterr().err
+    err = capsys.readouterr().err  # not an address at all: refused while parsing
+    assert err.count("\n") == 1 and "--scheduler" in err and "'nonsense'" in err
 
 
 def _slow(x: int) -> int:
