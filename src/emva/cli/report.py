@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
-from ..errors import EmvaInputError
 from ..report import build_report
 from ._common import (
     add_param_args,
@@ -14,6 +11,7 @@ from ._common import (
     runner_from_args,
     with_timings,
 )
+from ._types import OutputFolder
 
 
 def register(sub) -> None:
@@ -24,7 +22,8 @@ def register(sub) -> None:
         "from the previous run in DIR, and so are the finished sections of an interrupted "
         "one; one report at a time writes into DIR.")
     add_param_args(p)
-    p.add_argument("--out", metavar="DIR", default="report", help="output folder (report)")
+    p.add_argument("--out", metavar="DIR", default="report", type=OutputFolder(),
+                   help="output folder (report)")
     p.add_argument("--quick", action="store_true",
                    help="coarser grids and fewer samples (under two minutes)")
     add_run_args(p, scheduler=False)
@@ -34,9 +33,7 @@ def register(sub) -> None:
 
 def run(args) -> int:
     params = params_from_args(args)  # bad parameters fail before any work
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise EmvaInputError(f"--out {out}: exists and is not a folder")
+    out = args.out  # checked while parsing: a writable folder, or one that can be made
     with runner_from_args(args) as runner:
         say = None if args.quiet else runner.progress.message
         result = build_report(params, out, quick=args.quick, runner=runner, progress=say)
