@@ -23,6 +23,7 @@ import numpy as np
 
 import emva
 from emva.robustness import _draw
+from emva.runner import make_runner
 from emva.strategies.compare import compare_strategies, uncertainty_distributions
 
 
@@ -34,9 +35,10 @@ def main() -> int:
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     params = emva.load_params()
-    compare_strategies(params, samples=2, detuning_samples=0, workers=1)  # compile / cache
+    compare_strategies(params, samples=2, detuning_samples=0)  # compile / cache
     t0 = time.perf_counter()
-    result = compare_strategies(params, samples=args.samples, seed=0, workers=args.workers)
+    with make_runner(args.workers) as runner:
+        result = compare_strategies(params, samples=args.samples, seed=0, runner=runner)
     wall = time.perf_counter() - t0
 
     # plain reference: the paper's law on the same draws through the public key-on

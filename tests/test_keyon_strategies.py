@@ -196,32 +196,37 @@ def test_run_metrics_of_the_paper_law_match_keyon(preset):
 def test_monte_carlo_same_numbers_locally_and_on_dask(preset):
     from distributed import LocalCluster
 
+    from emva.runner import make_runner
+
     strategies = default_strategies(preset)
-    serial = strategy_monte_carlo(preset, strategies, samples=12, seed=3, workers=1, chunk=5)
-    local = strategy_monte_carlo(preset, strategies, samples=12, seed=3, workers=2, chunk=5)
+    serial = strategy_monte_carlo(preset, strategies, samples=12, seed=3, chunk=5)
+    with make_runner(2) as runner:
+        local = strategy_monte_carlo(preset, strategies, samples=12, seed=3, runner=runner,
+                                     chunk=5)
     with LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
-                      dashboard_address=None) as cluster:
-        remote = strategy_monte_carlo(preset, strategies, samples=12, seed=3,
-                                      scheduler=cluster.scheduler_address, chunk=5)
+                      dashboard_address=None) as cluster, \
+            make_runner(scheduler=cluster.scheduler_address) as runner:
+        remote = strategy_monte_carlo(preset, strategies, samples=12, seed=3, runner=runner,
+                                      chunk=5)
     for other in (local, remote):
         np.testing.assert_array_equal(serial.ok, other.ok)
         np.testing.assert_array_equal(serial.t_k, other.t_k)
         np.testing.assert_array_equal(serial.strokes, other.strokes)
-    other_seed = strategy_monte_carlo(preset, strategies, samples=12, seed=4, workers=1)
+    other_seed = strategy_monte_carlo(preset, strategies, samples=12, seed=4)
     assert not np.array_equal(np.nan_to_num(serial.t_k), np.nan_to_num(other_seed.t_k))
 
 
 def test_monte_carlo_shares_the_draws_between_strategies(preset):
     """One strategy's numbers do not depend on which others run beside it."""
     s = default_strategies(preset)
-    both = strategy_monte_carlo(preset, s, samples=8, seed=1, workers=1)
-    alone = strategy_monte_carlo(preset, s[2:3], samples=8, seed=1, workers=1)
+    both = strategy_monte_carlo(preset, s, samples=8, seed=1)
+    alone = strategy_monte_carlo(preset, s[2:3], samples=8, seed=1)
     np.testing.assert_array_equal(both.t_k[2], alone.t_k[0])
 
 
 def test_quantiles_count_a_missing_entry_as_infinite(preset):
     s = default_strategies(preset)
-    mc = strategy_monte_carlo(preset, s, samples=10, seed=0, workers=1)
+    mc = strategy_monte_carlo(preset, s, samples=10, seed=0)
     mc = type(mc)(mc.strategies, mc.ok, mc.reached.copy(), mc.t_k, mc.strokes, 0, 0)
     mc.reached[0, :] = False
     assert math.isinf(mc.t_k_quantile(0.5)[0])
@@ -273,7 +278,7 @@ def test_force_table_valve_takes_overrides_and_the_comparison():
     p = emva.load_params(preset="dibernardo2012_table")
     q = p.replace({"plant.k": 1.02e5})
     assert q["plant.k"] == 1.02e5 and q["magnet.law"] == "table"
-    mc = strategy_monte_carlo(p, default_strategies(p), samples=3, seed=0, workers=1)
+    mc = strategy_monte_carlo(p, default_strategies(p), samples=3, seed=0)
     assert mc.reached[3].all()  # the bound enters on every draw
 
 
@@ -288,8 +293,8 @@ def test_bench_gain_change_moves_the_resonance_amplitude(preset):
 
 def test_monte_carlo_on_the_bench_uses_the_bench(preset):
     s = default_strategies(preset)
-    ideal = strategy_monte_carlo(preset, s, samples=2, seed=0, workers=1)
-    bench = strategy_monte_carlo(preset, s, samples=2, seed=0, workers=1, bench=True)
+    ideal = strategy_monte_carlo(preset, s, samples=2, seed=0)
+    bench = strategy_monte_carlo(preset, s, samples=2, seed=0, bench=True)
     assert bench.simulator == "bench" and ideal.simulator == "ideal"
     # the bench's chain delays the paper's law (about 69 ms against 50 ms nominal),
     # here one draw past the simulated time: no entry

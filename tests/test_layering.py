@@ -52,6 +52,8 @@ LAYERS: dict[str, int] = {
     "emva.bench": ANALYSIS,
     "emva.runner": ANALYSIS,
     "emva.progress": ANALYSIS,
+    "emva.store": ANALYSIS,
+    "emva.strategies": ANALYSIS,
     # presentation: figures, the report, the command line, the public facade
     "emva.plotting": PRESENTATION,
     "emva.report": PRESENTATION,

@@ -2,48 +2,40 @@
 
 from __future__ import annotations
 
-import argparse
-
+from .._files import atomic_output
 from ..strategies.compare import compare_strategies
 from ._common import (
-    PLOT_SUFFIXES,
     add_output_args,
     add_param_args,
-    check_output_path,
+    add_run_args,
     params_from_args,
-    positive_float,
     print_json,
+    runner_from_args,
+    with_timings,
 )
+from ._types import Count, Number
 
-
-def _count(name: str, lo: int):
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name}: expected an integer, got {text!r}") from None
-        if value < lo:
-            raise argparse.ArgumentTypeError(f"{name}: expected an integer >= {lo}")
-        return value
-    return parse
+# work bounds: samples per strategy (four strategies) and per detuning point (21 points)
+MC_SAMPLES = Count(1, 100_000, "samples")
+DETUNING_SAMPLES = Count(0, 10_000, "samples")
 
 
 def register(sub) -> None:
     p = sub.add_parser("strategies", help="paper's law, energy law, resonance excitation and "
                        "the current-limit bound head to head")
     add_param_args(p)
-    p.add_argument("--mc", type=_count("--mc", 1), default=1000,
+    p.add_argument("--mc", type=MC_SAMPLES, default=1000,
                    help="Monte Carlo samples per strategy (default 1000)")
-    p.add_argument("--detuning-mc", type=_count("--detuning-mc", 0), default=200,
+    p.add_argument("--detuning-mc", type=DETUNING_SAMPLES, default=200,
                    help="samples per f_drive/f_n point and per single cause (default 200)")
     p.add_argument("--bench-mc", action="store_true",
                    help="run the table's Monte Carlo on the virtual bench (slower)")
-    p.add_argument("--seed", type=_count("--seed", 0), default=0, help="random seed")
-    p.add_argument("--K", type=positive_float("--K"), help="gain of the paper's and the energy "
-                   "law (default control.K)")
-    p.add_argument("--imax", type=positive_float("--imax"), help="current limit (A)")
-    p.add_argument("--workers", type=_count("--workers", 1), help="local processes")
-    p.add_argument("--scheduler", metavar="ADDRESS", help="dask.distributed scheduler")
+    p.add_argument("--seed", type=Count(0, 2**32 - 1, "a seed"), default=0, help="random seed")
+    p.add_argument("--K", type=Number("N", 0.0, 200.0, lo_open=True),
+                   help="gain of the paper's and the energy law (default control.K)")
+    p.add_argument("--imax", type=Number("A", 0.0, 1000.0, lo_open=True),
+                   help="current limit (A)")
+    add_run_args(p)
     add_output_args(p)
     p.set_defaults(func=run)
 
@@ -56,16 +48,16 @@ def run(args) -> int:
     params = params_from_args(args)
     if args.imax is not None:
         params = params.replace({"magnet.Imax": args.imax})
-    plot = check_output_path(args.plot, PLOT_SUFFIXES, "--plot")
-    result = compare_strategies(params, samples=args.mc, seed=args.seed,
-                                detuning_samples=args.detuning_mc, K=args.K,
-                                workers=args.workers, scheduler=args.scheduler,
-                                bench_mc=args.bench_mc)
-    if plot is not None:
-        result.plot(plot)
+    with runner_from_args(args) as runner:
+        result = compare_strategies(params, samples=args.mc, seed=args.seed,
+                                    detuning_samples=args.detuning_mc, K=args.K,
+                                    runner=runner, bench_mc=args.bench_mc)
+    if args.plot is not None:
+        with atomic_output(args.plot) as tmp:
+            result.plot(tmp)
     data = result.to_dict()
     if args.json:
-        print_json(data)
+        print_json(with_timings(data, runner))
         return 0
     print(f"{data['samples']} Monte Carlo samples on the {data['monte_carlo_simulator']} "
           f"(seed {data['seed']}): friction ±"

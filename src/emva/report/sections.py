@@ -401,7 +401,7 @@ def compute_strategies(params: Params, settings: dict) -> SectionOutput:
     from ..strategies.compare import compare_strategies
 
     r = compare_strategies(params, samples=settings["samples"],
-                           detuning_samples=settings["detuning_samples"], seed=0, workers=1)
+                           detuning_samples=settings["detuning_samples"], seed=0)
     d = r.to_dict()
     v = d["verdict"]
 
@@ -451,7 +451,7 @@ def compute_strategies(params: Params, settings: dict) -> SectionOutput:
         from ..strategies.compare import default_strategies, strategy_monte_carlo
 
         bmc = strategy_monte_carlo(params, default_strategies(params),
-                                   samples=settings["bench_samples"], seed=0, workers=1,
+                                   samples=settings["bench_samples"], seed=0,
                                    bench=True)
         text.append(
             f"The same draws on the virtual bench ({bmc.samples} samples): " + ", ".join(

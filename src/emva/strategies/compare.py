@@ -23,6 +23,7 @@ from ..control import KeyOnLaw
 from ..errors import ParameterError
 from ..params import Params
 from ..robustness import Distribution, _draw
+from ..runner import Runner
 from ..simulate import Plant
 from .energy import ENERGY_KIND
 from .laws import BoundLaw, ResonanceLaw, natural_frequency
@@ -34,13 +35,6 @@ __all__ = ["FrontPoint", "StrategyComparison", "StrategyRow", "compare_strategie
 
 #: f_drive / f_n of the detuning sweep
 DEFAULT_RATIOS = tuple(np.round(np.linspace(0.8, 1.2, 21), 6))
-
-
-def _runner(workers: int | None, scheduler: str | None):
-    """Where the chunks run (the one place that picks the parallel runner)."""
-    from ..runner import make_runner
-
-    return make_runner(workers, scheduler)
 
 
 def default_strategies(params: Params, *, K: float | None = None, force: float | None = None,
@@ -131,16 +125,15 @@ def _mc_chunk(job: tuple) -> tuple[np.ndarray, ...]:
     return ok, reached, t_k, strokes
 
 
-def _map(jobs: list, workers: int | None, scheduler: str | None) -> list:
-    if workers == 1 and scheduler is None:
+def _map(jobs: list, runner: Runner | None) -> list:
+    if runner is None:
         return [_mc_chunk(j) for j in jobs]
-    with _runner(workers, scheduler) as runner:
-        return runner.map(_mc_chunk, jobs, stage="strategies")
+    return runner.map(_mc_chunk, jobs, stage="strategies")
 
 
 def strategy_monte_carlo(params: Params, strategies: Sequence[Strategy], *, samples: int = 1000,
-                         seed: int = 0, target: str | None = None, workers: int | None = None,
-                         scheduler: str | None = None, chunk: int = 25,
+                         seed: int = 0, target: str | None = None, runner: Runner | None = None,
+                         chunk: int = 25,
                          only: str | None = None, bench: bool = False) -> StrategyMonteCarlo:
     """Every strategy on the same seeded parameter sets, on the ideal loop (or
     the virtual bench with ``bench``); ``only`` as in :func:`uncertainty_distributions`."""
@@ -153,7 +146,7 @@ def strategy_monte_carlo(params: Params, strategies: Sequence[Strategy], *, samp
         sets, rejected = [params] * samples, 0
     strategies = list(strategies)
     jobs = [(sets[i:i + chunk], strategies, target, bench) for i in range(0, samples, chunk)]
-    parts = _map(jobs, workers, scheduler)
+    parts = _map(jobs, runner)
     cat = [np.concatenate([p[k] for p in parts], axis=1) for k in range(4)]
     return StrategyMonteCarlo(tuple(s.name for s in strategies), *cat, seed=seed,
                               rejected=rejected, simulator="bench" if bench else "ideal")
@@ -189,7 +182,7 @@ class DetuningSweep:
 
 def detuning_sweep(params: Params, ratios: Sequence[float] = DEFAULT_RATIOS, *,
                    samples: int = 200, seed: int = 0, target: str | None = None,
-                   workers: int | None = None, scheduler: str | None = None,
+                   runner: Runner | None = None,
                    **resonance) -> DetuningSweep:
     """The resonance strategy with its frequency off by ``ratio`` (nominal tuning)."""
     ratios = np.asarray([float(q) for q in ratios])
@@ -200,7 +193,7 @@ def detuning_sweep(params: Params, ratios: Sequence[float] = DEFAULT_RATIOS, *,
                for s in strategies]
     if samples > 0:
         mc = strategy_monte_carlo(params, strategies, samples=samples, seed=seed, target=target,
-                                  workers=workers, scheduler=scheduler)
+                                  runner=runner)
         success = mc.success()
         med = mc.t_k_quantile(0.5)
     else:
@@ -363,7 +356,7 @@ class StrategyComparison:
 def compare_strategies(params: Params, *, samples: int = 1000, seed: int = 0,
                        detuning_samples: int = 200, ratios: Sequence[float] = DEFAULT_RATIOS,
                        front: Sequence[float] | None = None, target: str | None = None,
-                       workers: int | None = None, scheduler: str | None = None,
+                       runner: Runner | None = None,
                        bench_mc: bool = False, **settings) -> StrategyComparison:
     """The whole comparison; ``settings`` go to :func:`default_strategies`
     (``K``, ``force``, ``ratio``, ``duty``, ``phase``); ``bench_mc`` runs the
@@ -371,7 +364,7 @@ def compare_strategies(params: Params, *, samples: int = 1000, seed: int = 0,
     ones stay on the ideal loop)."""
     strategies = default_strategies(params, target=target, **settings)
     mc = strategy_monte_carlo(params, strategies, samples=samples, seed=seed, target=target,
-                              workers=workers, scheduler=scheduler, bench=bench_mc)
+                              runner=runner, bench=bench_mc)
     med, p95 = mc.t_k_quantile(0.5), mc.t_k_quantile(0.95)
     plant = Plant.from_params(params)
     rows = []
@@ -382,14 +375,14 @@ def compare_strategies(params: Params, *, samples: int = 1000, seed: int = 0,
                                 float(p95[i]), ideal, bench))
     res = {k: settings[k] for k in ("force", "duty", "phase") if settings.get(k) is not None}
     det = detuning_sweep(params, ratios, samples=detuning_samples, seed=seed, target=target,
-                         workers=workers, scheduler=scheduler, **res)
+                         runner=runner, **res)
     fr = time_energy_front(params, front, target=target)
     attribution = {}
     if detuning_samples > 0:
         for cause in ("friction", "plant"):
             attribution[cause] = strategy_monte_carlo(
                 params, strategies, samples=detuning_samples, seed=seed, target=target,
-                workers=workers, scheduler=scheduler, only=cause)
+                runner=runner, only=cause)
     return StrategyComparison(rows, mc, det, fr, attribution, natural_frequency(params),
                               params["magnet.Imax"], params["target.t_max"],
                               frequency_spread(params),
