@@ -99,7 +99,7 @@ def friction_corners(params: Params, K: float = 22.0, *, imax: float | None = No
     """The paper's robustness test at gain ``K`` (Fig. 14); the 17 key-on
     runs are tasks of ``runner`` (default: here)."""
     if not (0 < rel < 1):
-        raise ParameterError(f"--range {rel:g}: expected a fraction in (0, 1)")
+        raise ParameterError(f"rel = {rel:g}: expected a fraction in (0, 1)")
     if imax is not None:
         params = params.replace({"magnet.Imax": float(imax)})
     cases = []

@@ -36,11 +36,11 @@ import numpy as np
 from ..bifurcation.sweep import ChainResult, SweepOptions
 from ..bifurcation.table import PoincareTable
 from ..control import KeyOnLaw
+from ..digital.chain import DigitalChain
+from ..digital.loop import DigitalLoop, DigitalOptions, DigitalTrajectory
 from ..errors import EmvaInputError
 from ..params import Params
 from ..simulate import Plant
-from .chain import DigitalChain
-from .loop import DigitalLoop, DigitalOptions, DigitalTrajectory
 
 __all__ = ["digital_sweep"]
 
@@ -85,7 +85,7 @@ def digital_sweep(
     of ``samples / 2 + 2`` natural periods.
     """
     if direction not in ("forward", "backward"):
-        raise EmvaInputError(f"--direction {direction!r}: expected forward or backward")
+        raise EmvaInputError(f"direction = {direction!r}: expected forward or backward")
     if sweep_options is not None:
         transient, samples = sweep_options.transient, sweep_options.samples
         backward_start = sweep_options.backward_start
