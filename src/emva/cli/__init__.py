@@ -85,13 +85,17 @@ def build_parser(only: str | None = None, *, listing: bool = False) -> argparse.
 
 
 def main(argv: list[str] | None = None) -> int:
+    """The command line (``argv`` None: this process's arguments) -> exit status."""
     try:
         return _main(argv)
     except KeyboardInterrupt:
-        # the runner has stopped its workers; a second Ctrl-C must not break
-        # the exit (atexit handlers still run)
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
         print("emva: interrupted", file=sys.stderr)
+        if argv is None:
+            # the command is ending: the runner has stopped its workers, and a
+            # second Ctrl-C must not break the exit (atexit handlers still run).
+            # A Python caller (argv given) keeps its handler: an ignored SIGINT
+            # would also be inherited by every process it starts later.
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
         return 130
 
 
