@@ -25,7 +25,7 @@ from scipy.interpolate import RectBivariateSpline
 
 from ..errors import ParameterError
 from ..magnet import ForceLaw, InverseSquareLaw, TabulatedForceMap
-from . import _kernel as DK
+from . import _force as DF
 
 __all__ = ["CoilModel", "ForceTable"]
 
@@ -78,7 +78,7 @@ class CoilModel:
 
 @dataclass(frozen=True)
 class ForceTable:
-    """``F(i, g)`` of one magnet for the digital kernel (see ``_kernel.force_ig``).
+    """``F(i, g)`` of one magnet for the digital kernel (see ``_force.force_ig``).
 
     Layout: code 0, the inverse-square law as the unit-current
     :class:`~emva.magnet.GapCurve` (``F = i^2 c(g)``); code 2, ``[2, i0, di,
@@ -109,17 +109,17 @@ class ForceTable:
         node[..., 1] = spline(i, g, dx=1) * di
         node[..., 2] = spline(i, g, dy=1) * dg
         node[..., 3] = spline(i, g, dx=1, dy=1) * di * dg
-        head = [DK.FORCE_BICUBIC, i[0], di, float(n_i), g[0], dg, float(n_g)]
+        head = [DF.FORCE_BICUBIC, i[0], di, float(n_i), g[0], dg, float(n_g)]
         return cls(np.concatenate([head, node.ravel()]))
 
     def force(self, i: np.ndarray | float, g: np.ndarray | float) -> np.ndarray:
         i_b, g_b = np.broadcast_arrays(np.asarray(i, dtype=float), np.asarray(g, dtype=float))
-        out = np.array([DK.force_ig(self.data, a, b) for a, b in zip(i_b.ravel(), g_b.ravel(),
+        out = np.array([DF.force_ig(self.data, a, b) for a, b in zip(i_b.ravel(), g_b.ravel(),
                                                                       strict=True)])
         return out.reshape(i_b.shape)
 
     def current(self, f: np.ndarray | float, g: np.ndarray | float) -> np.ndarray:
         f_b, g_b = np.broadcast_arrays(np.asarray(f, dtype=float), np.asarray(g, dtype=float))
-        out = np.array([DK.current_for(self.data, a, b) for a, b in zip(f_b.ravel(), g_b.ravel(),
+        out = np.array([DF.current_for(self.data, a, b) for a, b in zip(f_b.ravel(), g_b.ravel(),
                                                                          strict=True)])
         return out.reshape(f_b.shape)
