@@ -33,6 +33,11 @@ The contract, in numbered rules (the public wrapper is :mod:`emva.simulate`):
    ends with status REST (or HELD on a stop).
 7. The run ends with a status instead of hanging: ``max_steps``,
    ``max_events``, step-size underflow.
+8. The catch force: ``C[C_CATCH] = CATCH_FEEDFORWARD`` reads the gap curve
+   ``catch`` of the catching coil's fixed current; ``CATCH_SOFT`` reads
+   ``catch`` as the parameters of the soft-landing law
+   (:func:`emva._landing_law.track_force`, continuous in ``(x, v)``),
+   saturated to the coil bounds (:func:`catch_force`).
 """
 
 import math
@@ -41,6 +46,7 @@ import numba as nb
 import numpy as np
 
 from ._curve import curve_eval
+from ._landing_law import track_force
 
 # -- array layouts shared with emva.simulate ---------------------------------
 P_M, P_K, P_X0, P_XMIN, P_XMAX, P_FC, P_FS, P_VS, P_DELTA, P_B, P_R, P_XM = range(12)
@@ -50,6 +56,7 @@ P_SIZE = 12
  C_CATCH, C_CATCH_DIR) = range(11)
 C_SIZE = 11
 LAW_NONE, LAW_PAPER, LAW_ENERGY = 0, 1, 2
+CATCH_FEEDFORWARD, CATCH_SOFT = 1.0, 2.0  # values of C[C_CATCH] (0: no catch)
 
 T_ON, T_XC, T_RX, T_RV, T_TERMINAL = range(5)
 T_SIZE = 5
@@ -153,11 +160,22 @@ def u_request(C, phase, t, s, dz, eside):
 
 
 @nb.njit(cache=True)
+def catch_force(P, C, bound, catch, x, v, s):
+    """Net force of the catch phase (rule 8)."""
+    if C[C_CATCH] == CATCH_SOFT:
+        u = track_force(catch, x, v, friction_moving(P, s, v) if s != 0 else 0.0)
+        if u > 0.0:
+            return min(u, bound_towards(P, bound, x, 1))
+        return max(u, -bound_towards(P, bound, x, -1))
+    d = C[C_CATCH_DIR]
+    g = P[P_XM] - x if d > 0 else x
+    return d * curve_eval(catch, g)
+
+
+@nb.njit(cache=True)
 def u_applied(P, C, bound, catch, phase, t, x, v, s, dz, eside, sat):
     if phase == PH_CATCH:
-        d = C[C_CATCH_DIR]
-        g = P[P_XM] - x if d > 0 else x
-        return d * curve_eval(catch, g)
+        return catch_force(P, C, bound, catch, x, v, s)
     if eside == 0 and int(C[C_LAW]) == LAW_ENERGY and phase == PH_KEYON and s != 0:
         # sliding on E = E*: the equivalent control cancels friction, within
         # the gain and the coil bound (leaving the surface is an event)
@@ -232,10 +250,8 @@ def decide_at_rest(P, C, bound, catch, phase, t, x, on_stop):
     """Filippov decision at v = 0: +1, -1 (slip that way) or 0 (stick)."""
     fs = P[P_FS]
     if phase == PH_CATCH:
-        # the catch force does not depend on the direction of motion
-        d = C[C_CATCH_DIR]
-        g = P[P_XM] - x if d > 0 else x
-        f = -P[P_K] * (x - P[P_X0]) + d * curve_eval(catch, g)
+        # the catch force at rest does not depend on the direction of motion
+        f = -P[P_K] * (x - P[P_X0]) + catch_force(P, C, bound, catch, x, 0.0, 0)
         fp = f
         fn = f
     else:
@@ -749,9 +765,7 @@ def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out,
                 # chattering: sum the remaining impacts, then rest on the stop
                 if P[P_R] < 1.0 and v != 0.0:
                     if phase == PH_CATCH:
-                        d = C[C_CATCH_DIR]
-                        g = P[P_XM] - x if d > 0 else x
-                        f = -P[P_K] * (x - P[P_X0]) + d * curve_eval(catch, g)
+                        f = -P[P_K] * (x - P[P_X0]) + catch_force(P, C, bound, catch, x, 0.0, 0)
                     else:
                         f = rest_force(P, C, bound, phase, t, x, stop)
                     a_in = abs(f) / P[P_M]

@@ -17,7 +17,9 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from .control import Catch, KeyOnLaw
+from .energy import EnergyAccount, ideal_energy_estimate
 from .errors import ParameterError
+from .landing import LandingLaw, LandingSummary, landing_limits, reach_binding, summarize_landing
 from .magnet import coil_currents
 from .params import Params
 from .simulate import Plant, SimulationOptions, Trajectory, simulate
@@ -75,6 +77,8 @@ class KeyOnResult:
     t_seat: float
     v_seat: float
     trajectory: Trajectory | None = field(default=None, repr=False, compare=False)
+    landing: LandingSummary | None = None  # the catch (emva.landing)
+    energy: EnergyAccount | None = None  # the supply energy (emva.energy)
 
     def to_dict(self) -> dict:
         keys = ("K", "imax", "law", "target", "reached", "t_k", "x_k", "v_k", "spec_ok",
@@ -82,6 +86,10 @@ class KeyOnResult:
                 "v_seat", "t_n", "t_max")
         out = {k: getattr(self, k) for k in keys}
         out["spec_failures"] = list(self.spec_failures)
+        if self.landing is not None:
+            out["landing"] = self.landing.to_dict()
+        if self.energy is not None:
+            out["energy"] = self.energy.to_dict()
         return out
 
     def plot(self, path=None):
@@ -112,13 +120,19 @@ def keyon(
     options: SimulationOptions | None = None,
     keep_trajectory: bool = True,
     plant: Plant | None = None,
+    landing: str | None = None,
 ) -> KeyOnResult:
     """Run the key-on manoeuvre with gain ``K`` (default ``control.K``).
 
     The valve starts at rest at ``x0``; the kick-off of ``[control]``
     releases it (a kick-off towards the target's stop, unless the file says
     otherwise). ``t_end`` defaults to ``t_max`` plus time for the catch.
+    ``landing`` (default ``landing.kind``): ``"feedforward"``, the paper's
+    fixed catching current, or ``"soft"``, the soft-landing law of
+    :mod:`emva.landing`; the result then carries the landing summary and
+    the energy estimate (copper loss of the inverted currents).
     """
+    kind = _landing_kind(params, landing)
     target = target or params["target.stop"]
     law = law or params["control.law"]
     control = control or KeyOnLaw.from_params(params)
@@ -130,9 +144,10 @@ def keyon(
     t_end = 2.0 * t_max + 0.05 if t_end is None else t_end
     catch_obj = replace(Catch.from_params(params), stop=target) if catch else None
     plant = plant or Plant.from_params(params)
+    soft = LandingLaw.from_params(params) if kind == "soft" else None
     traj = simulate(params, control, x_init=params.x0, v_init=0.0, t_end=t_end,
                     t_eval=samples, target=region, stop_at_target=not catch, catch=catch_obj,
-                    options=options, plant=plant)
+                    options=options, plant=plant, landing=soft)
     t_n = natural_rise_time(params)
     imax = params["magnet.Imax"]
     entry = traj.entry
@@ -169,14 +184,49 @@ def keyon(
         if np.any(after):
             j = int(np.argmax(after))
             v_seat = float(abs(ev.v[j]))
+    summary = energy = None
+    if catch and reached:
+        summary, energy = _ideal_landing(params, plant, traj, kind, target, t_k,
+                                         t_seat if caught else None, catch_obj)
     return KeyOnResult(
         K=K, imax=imax, law=law, target=target, reached=reached, t_k=t_k,
         x_k=entry.x if reached else math.nan, v_k=entry.v if reached else math.nan,
         t_n=t_n, t_max=t_max, spec_ok=not failures, spec_failures=tuple(failures),
         i_upper_max=i_up, i_lower_max=i_lo, current_saturated=split.any_saturated,
         caught=caught, t_seat=t_seat, v_seat=v_seat,
-        trajectory=traj if keep_trajectory else None,
+        trajectory=traj if keep_trajectory else None, landing=summary, energy=energy,
     )
+
+
+def _landing_kind(params: Params, landing: str | None) -> str:
+    kind = landing or params["landing.kind"]
+    if kind not in ("feedforward", "soft"):
+        raise ParameterError(f"landing.kind = {kind!r}: expected 'feedforward' or 'soft'")
+    return kind
+
+
+def _ideal_landing(params: Params, plant: Plant, traj: Trajectory, kind: str, stop: str,
+                   t_k: float, t_held: float | None, catch: Catch):
+    """Landing summary and energy estimate of an ideal-loop catch."""
+    from .digital.actuator import ForceTable
+
+    law = LandingLaw.from_params(params)
+    imax = params["magnet.Imax"]
+    limits = landing_limits(params, plant.law, law, stop, imax,
+                            None if kind == "soft" else catch.current)
+    x_stop = params["plant.x_max"] if stop == "open" else params["plant.x_min"]
+    why = None
+    if t_held is None:
+        table = ForceTable.from_law(plant.law).data
+        why = reach_binding(law.pack(params, stop, table, imax), table, traj.entry.x,
+                            traj.entry.v, imax)
+    summary = summarize_landing(kind, traj.events, t_k, t_held, x_stop, limits.i_hold, limits,
+                                params["landing.v_target"], why)
+    energy = ideal_energy_estimate(
+        plant.law, traj.t, traj.x, traj.u, xM=params["plant.xM"], imax=imax,
+        R=params["coil.R"], t_catch=t_k, t_held=t_held if t_held is not None else math.nan,
+        i_hold=limits.i_hold, hold_window=params["landing.hold_window"])
+    return summary, energy
 
 
 def _keyon_job(args: tuple) -> KeyOnResult:

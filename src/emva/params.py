@@ -181,6 +181,32 @@ SCHEMA: dict[str, tuple[Key, ...]] = {
         _k("eps_sigmas", "-", "Dead-zone width in standard deviations of the estimated "
            "velocity's noise, used when no eps is given.", default=3.0, lo=0, hi=100),
     ),
+    "landing": (
+        _k("kind", "", "Catch after the key-on: 'feedforward' (the paper's fixed current on "
+           "the catching coil) or 'soft' (the landing controller of docs/landing.md).",
+           default="feedforward", choices=("feedforward", "soft"), kind=str),
+        _k("v_contact", "m/s", "Contact speed of the soft landing's reference profile.",
+           default=0.012, lo=0, hi=10, lo_open=True),
+        _k("slope", "1/s", "Slope of the reference speed against the distance to the stop "
+           "(w_ref = v_contact + slope d).", default=300.0, lo=0, hi=1e5, lo_open=True),
+        _k("gain", "1/s", "Tracking gain of the reference speed (error decay rate).",
+           default=500.0, lo=0, hi=1e6, lo_open=True),
+        _k("hold_margin", "-", "Holding force above the spring force at the stop, as a "
+           "fraction (0.2 = 20 % more).", default=0.2, lo=0, hi=10),
+        _k("v_engage", "m/s", "Bench: the landing engages when the predicted arrival speed "
+           "under full effort is at most this.", default=0.4, lo=0, hi=100, lo_open=True),
+        _k("force_margin", "-", "Bench: fraction of the coil's force the engagement "
+           "prediction counts on.", default=0.85, lo=0, hi=1, lo_open=True),
+        _k("contact_distance", "m", "Bench: measured distance to the stop taken as contact "
+           "(0 = three standard deviations of a reading).", default=0.0, lo=0, hi=1e-3,
+           hint=_MM),
+        _k("delay_compensation", "-", "Bench: 1 predicts the estimate ahead by the "
+           "estimator's delay, 0 uses it as it is.", default=1, choices=(0, 1), kind=int),
+        _k("v_target", "m/s", "Contact speed a landing must not exceed to count as soft.",
+           default=0.1, lo=0, hi=100, lo_open=True),
+        _k("hold_window", "s", "Holding time simulated after the landing (holding power).",
+           default=10e-3, lo=0, hi=10, lo_open=True),
+    ),
 }
 
 _SECTION_DOCS = {
@@ -194,6 +220,8 @@ _SECTION_DOCS = {
     "coil": "Coil drivers of the digital loop (optional section; docs/digital.md).",
     "sensor": "Position sensor, sampling and velocity estimator of the digital loop "
               "(optional section; docs/digital.md).",
+    "landing": "Catch and soft landing after the key-on, and the holding that follows "
+               "(optional section; docs/landing.md).",
 }
 
 # Sections a file must contain (the others have defaults for every key).

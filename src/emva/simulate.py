@@ -17,11 +17,15 @@ import numpy as np
 from . import _kernel as K
 from .control import Catch, KeyOnLaw
 from .errors import ParameterError
+from .landing import LandingLaw
 from .magnet import ForceLaw, GapCurve, force_law_from_params
 from .params import Params
 from .target import TargetRegion
 
 __all__ = ["EventLog", "SimulationOptions", "Trajectory", "simulate", "Plant"]
+
+#: distance to the stop within which the ideal loop's soft landing holds at rest (m)
+IDEAL_CONTACT = 10e-6
 
 
 @dataclass(frozen=True)
@@ -186,7 +190,7 @@ class Trajectory:
 
 
 def _pack_control(params: Params, control: KeyOnLaw, catch: Catch | None,
-                  target_stop: str) -> np.ndarray:
+                  target_stop: str, soft: bool = False) -> np.ndarray:
     c = np.zeros(K.C_SIZE)
     c[K.C_LAW] = {"none": K.LAW_NONE, "paper": K.LAW_PAPER, "energy": K.LAW_ENERGY}[control.law]
     c[K.C_K] = control.K
@@ -200,7 +204,7 @@ def _pack_control(params: Params, control: KeyOnLaw, catch: Catch | None,
         c[K.C_KICK_N] = control.kickoff.pulses
     c[K.C_SATURATE] = 1.0 if control.saturate else 0.0
     if catch is not None:
-        c[K.C_CATCH] = 1.0
+        c[K.C_CATCH] = K.CATCH_SOFT if soft else K.CATCH_FEEDFORWARD
         c[K.C_CATCH_DIR] = 1.0 if catch.stop == "open" else -1.0
     return c
 
@@ -229,6 +233,7 @@ def simulate(
     catch: Catch | None = None,
     options: SimulationOptions | None = None,
     plant: Plant | None = None,
+    landing: LandingLaw | None = None,
 ) -> Trajectory:
     """Simulate the closed loop from ``(x_init, v_init)`` to ``t_end``.
 
@@ -236,7 +241,9 @@ def simulate(
     pass :data:`emva.control.OPEN_LOOP` for the free valve. ``t_eval`` is an
     array of sample times or a number of uniform samples; events are always
     logged. With ``target`` the first entry is located as an event; with
-    ``catch`` the catch starts there (see :class:`~emva.control.Catch`).
+    ``catch`` the catch starts there (see :class:`~emva.control.Catch`);
+    with ``landing`` too, the catch is that soft-landing law instead of the
+    feed-forward current.
     """
     options = options or SimulationOptions()
     control = control if control is not None else KeyOnLaw.from_params(params)
@@ -262,13 +269,17 @@ def simulate(
                 f"t_eval: sample times must lie in [t_start, t_end] = [{t_start:g}, {t_end:g}] s")
     target_stop = (target.stop if target is not None
                    else (catch.stop if catch is not None else params["target.stop"]))
-    C = _pack_control(params, control, catch, target_stop)
+    soft = catch is not None and landing is not None
+    C = _pack_control(params, control, catch, target_stop, soft)
     T = np.zeros(K.T_SIZE)
     if target is not None:
         T[K.T_ON] = 1.0
         T[K.T_XC], T[K.T_RX], T[K.T_RV] = target.xc, target.rx, target.rv
         T[K.T_TERMINAL] = 1.0 if stop_at_target else 0.0
     catch_curve = (plant.gap_curve(catch.current).data if catch is not None else plant.bound)
+    if soft:  # the kernel reads the landing law's parameters in place of the curve
+        catch_curve = landing.pack(params, catch.stop, np.zeros(1), params["magnet.Imax"],
+                                   contact_distance=landing.contact_distance or IDEAL_CONTACT)
     n = t_out.size
     out_x, out_v, out_u = np.zeros(n), np.zeros(n), np.zeros(n)
     # The event buffer is sized for the expected count (a few per half

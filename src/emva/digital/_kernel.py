@@ -46,6 +46,15 @@ the rules of :mod:`emva._kernel` hold unless changed here):
    block a negative current).
 9. The run ends with a status (names of :mod:`emva._kernel`); the whole
    state is written back to ``X`` and ``W`` so a later call continues it.
+10. Energy: two quadrature states ride along, ``y[4] = int p_supply dt``
+    with ``p_supply = V (m_u i_u + m_l i_l)`` (the reverse mode returns
+    energy to the supply) and ``y[5] = int R (i_u^2 + i_l^2) dt`` (copper
+    loss); with the ideal actuator both are the copper loss. They are
+    integrated by the same stages but left out of the step-size control, so
+    the trajectory is the same with or without them.
+11. Soft landing (``C[C_CATCH] = CATCH_SOFT``): the catch phase runs the law of
+    :mod:`emva._landing_law` once per sample with its parameters ``L``; its
+    mode lives in ``X[X_LMODE]``.
 """
 
 import math
@@ -53,6 +62,7 @@ import math
 import numba as nb
 import numpy as np
 
+from .._force import current_for, force_ig
 from .._kernel import (
     A21,
     A31,
@@ -118,7 +128,7 @@ from .._kernel import (
     T_XC,
     friction_moving,
 )
-from ._force import current_for, force_ig
+from .._landing_law import MODE_APPROACH, bench_step
 
 # -- array layouts shared with emva.digital.loop -------------------------------
 # coil / actuator
@@ -134,6 +144,7 @@ S_SIZE = 6
 (C_LAW, C_K, C_EPS, C_ESTAR, C_KICK_T, C_KICK_F, C_KICK_DIR, C_KICK_N, C_CATCH, C_CATCH_I,
  C_CATCH_DIR, C_DET_XC, C_DET_RX, C_DET_RV) = range(14)
 C_SIZE = 14
+CATCH_FEEDFORWARD, CATCH_SOFT = 1.0, 2.0  # values of C[C_CATCH] (0: no catch)
 
 # options
 (O_RTOL, O_ATOL_X, O_ATOL_V, O_ATOL_I, O_HMAX, O_H0, O_MAX_STEPS, O_EVENT_TOL, O_ZENO_V,
@@ -146,24 +157,28 @@ assert len(OPTION_FIELDS) == O_SIZE
 
 # state carried between calls
 (X_T, X_X, X_V, X_IU, X_IL, X_Z, X_S, X_ONSTOP, X_MU, X_ML, X_IREF_U, X_IREF_L, X_PHASE,
- X_K, X_T0, X_KICK_T0, X_ENTERED, X_H, X_UREQ, X_XHAT, X_VHAT) = range(21)
-X_SIZE = 21
+ X_K, X_T0, X_KICK_T0, X_ENTERED, X_H, X_UREQ, X_XHAT, X_VHAT, X_ESUP, X_ECU, X_LMODE) = range(24)
+X_SIZE = 24
+
+# continuous state: x, v, i_u, i_l, then the energy quadratures (rule 10)
+NY = 6
 
 # info written by the kernel
 (I_NEVENTS, I_NSTEPS, I_NREJECT, I_NRHS, I_TK, I_XK, I_VK, I_NOUT, I_NREC, I_NSWITCH,
- I_TDET, I_XDET, I_VDET, I_IU_MAX, I_IL_MAX, I_TSEAT, I_VSEAT, I_THELD, I_NSAMPLES) = range(19)
-I_SIZE = 19
+ I_TDET, I_XDET, I_VDET, I_IU_MAX, I_IL_MAX, I_TSEAT, I_VSEAT, I_THELD, I_NSAMPLES,
+ I_ESUP_DET, I_ECU_DET, I_ESUP_HELD, I_ECU_HELD, I_I_PEAK, I_P_PEAK) = range(25)
+I_SIZE = 25
 
 # event kinds beyond those of emva._kernel
 EV_CATCH_START = 15
 
 # sample record columns
-R_T, R_XHAT, R_VHAT, R_UREQ, R_IREF_U, R_IREF_L = range(6)
-R_SIZE = 6
+R_T, R_XHAT, R_VHAT, R_UREQ, R_IREF_U, R_IREF_L, R_LMODE = range(7)
+R_SIZE = 7
 
 # output columns
-OUT_X, OUT_V, OUT_U, OUT_IU, OUT_IL = range(5)
-OUT_SIZE = 5
+OUT_X, OUT_V, OUT_U, OUT_IU, OUT_IL, OUT_ESUP, OUT_PSUP = range(7)
+OUT_SIZE = 7
 
 # local event slots
 _EV_TURN, _EV_IMPACT, _EV_TARGET, _EV_SLIP, _EV_HYST_U, _EV_HYST_L = range(6)
@@ -261,6 +276,15 @@ def rhs(P, M, E, y, s, mu, ml, out):
     else:
         out[2] = 0.0
         out[3] = 0.0
+    copper = E[E_R] * (y[2] * y[2] + y[3] * y[3])
+    out[4] = supply_power(E, mu, ml, y[2], y[3]) if E[E_ACT] == ACT_COIL else copper
+    out[5] = copper
+
+
+@nb.njit(cache=True, inline="always")
+def supply_power(E, mu, ml, iu, il):
+    """Power drawn from the supply (negative while a reverse mode returns energy)."""
+    return E[E_V] * (mu * iu + ml * il)
 
 
 @nb.njit(cache=True, inline="always")
@@ -289,13 +313,13 @@ def slip_value(P, f, on_stop):
 def rk_stages(P, M, E, y, h, s, mu, ml, ks, ytmp, ynew, n_stages):
     """Stages 2..n_stages of Dormand-Prince (ks[0] = f(y) on entry); ynew = 5th order."""
     for st in range(1, n_stages):
-        for c in range(4):
+        for c in range(NY):
             acc = 0.0
             for j in range(st):
                 acc += _A[st, j] * ks[j, c]
             ytmp[c] = y[c] + h * acc
         rhs(P, M, E, ytmp, s, mu, ml, ks[st])
-    for c in range(4):
+    for c in range(NY):
         acc = 0.0
         for j in range(6):
             acc += _B[j] * ks[j, c]
@@ -307,7 +331,7 @@ def dense_at(y, h, q, theta, out):
     t2 = theta * theta
     t3 = t2 * theta
     t4 = t3 * theta
-    for c in range(4):
+    for c in range(NY):
         out[c] = y[c] + h * (q[0, c] * theta + q[1, c] * t2 + q[2, c] * t3 + q[3, c] * t4)
 
 
@@ -399,12 +423,12 @@ def _log(ev_t, ev_kind, ev_x, ev_v, n_ev, t, kind, x, v):
 
 
 @nb.njit(cache=True)
-def _fill_outputs(P, M, y, h, q, t, t_hi, t_out, out, i_out, tmp, frozen):
+def _fill_outputs(P, M, E, mu, ml, y, h, q, t, t_hi, t_out, out, i_out, tmp, frozen):
     """Samples of the step [t, t + h] up to t_hi from the dense output."""
     n_out = t_out.size
     while i_out < n_out and t_out[i_out] <= t_hi:
         if frozen or h <= 0.0:
-            for c in range(4):
+            for c in range(NY):
                 tmp[c] = y[c]
         else:
             dense_at(y, h, q, (t_out[i_out] - t) / h, tmp)
@@ -413,13 +437,30 @@ def _fill_outputs(P, M, y, h, q, t, t_hi, t_out, out, i_out, tmp, frozen):
         out[i_out, OUT_IU] = tmp[2]
         out[i_out, OUT_IL] = tmp[3]
         out[i_out, OUT_U] = net_force(P, M, tmp[0], tmp[2], tmp[3])
+        out[i_out, OUT_ESUP] = tmp[4]
+        out[i_out, OUT_PSUP] = (supply_power(E, mu, ml, tmp[2], tmp[3]) if E[E_ACT] == ACT_COIL
+                                else E[E_R] * (tmp[2] * tmp[2] + tmp[3] * tmp[3]))
         i_out += 1
     return i_out
 
 
+@nb.njit(cache=True, inline="always")
+def _peaks(E, mu, ml, y, i_peak, p_peak):
+    """Running peaks of the coil current and of the supply power (rule 10)."""
+    if y[2] > i_peak:
+        i_peak = y[2]
+    if y[3] > i_peak:
+        i_peak = y[3]
+    pw = (supply_power(E, mu, ml, y[2], y[3]) if E[E_ACT] == ACT_COIL
+          else E[E_R] * (y[2] * y[2] + y[3] * y[3]))
+    if pw > p_peak:
+        p_peak = pw
+    return i_peak, p_peak
+
+
 # -- the kernel ---------------------------------------------------------------------------
 @nb.njit(cache=True)
-def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, rec,
+def digital_kernel(P, M, E, S, C, L, T, O, B, A, X, W, noise, t_end, t_out, out, rec,
                    ev_t, ev_kind, ev_x, ev_v, info):
     rtol = O[O_RTOL]
     h_max = O[O_HMAX]
@@ -436,7 +477,7 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
     x_max = P[P_XMAX]
     atol = np.array([O[O_ATOL_X], O[O_ATOL_V], O[O_ATOL_I], O[O_ATOL_I]])
 
-    y = np.array([X[X_X], X[X_V], X[X_IU], X[X_IL]])
+    y = np.array([X[X_X], X[X_V], X[X_IU], X[X_IL], X[X_ESUP], X[X_ECU]])
     t = X[X_T]
     z = X[X_Z]
     s = int(X[X_S])
@@ -455,13 +496,14 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
     u_req = X[X_UREQ]
     xhat = X[X_XHAT]
     vhat = X[X_VHAT]
+    lmode = int(X[X_LMODE])
     kick_end = C[C_KICK_T] * C[C_KICK_N]
 
-    ks = np.zeros((7, 4))
-    q = np.zeros((4, 4))
-    ytmp = np.zeros(4)
-    ynew = np.zeros(4)
-    yev = np.zeros(4)
+    ks = np.zeros((7, NY))
+    q = np.zeros((4, NY))
+    ytmp = np.zeros(NY)
+    ynew = np.zeros(NY)
+    yev = np.zeros(NY)
     active = np.zeros(_N_EV, dtype=np.bool_)
 
     n_ev = 0
@@ -473,6 +515,8 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
     n_rec = 0
     iu_max = info[I_IU_MAX]
     il_max = info[I_IL_MAX]
+    i_peak = info[I_I_PEAK]
+    p_peak = info[I_P_PEAK]
     status = ST_RUNNING
     t_marginal = -np.inf
     n_ev = _log(ev_t, ev_kind, ev_x, ev_v, n_ev, t, EV_START, y[0], y[1])
@@ -497,6 +541,9 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
                     info[I_TDET] = t
                     info[I_XDET] = xhat
                     info[I_VDET] = vhat
+                    info[I_ESUP_DET] = y[4]
+                    info[I_ECU_DET] = y[5]
+                    lmode = MODE_APPROACH
                     n_ev = _log(ev_t, ev_kind, ev_x, ev_v, n_ev, t, EV_CATCH_START, y[0],
                                 y[1])
             xg = xhat
@@ -504,7 +551,7 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
                 xg = x_min
             elif xg > x_max:
                 xg = x_max
-            if phase == PH_CATCH:
+            if phase == PH_CATCH and C[C_CATCH] != CATCH_SOFT:
                 u_req = 0.0
                 ic = C[C_CATCH_I] if C[C_CATCH_I] < E[E_IREF_MAX] else E[E_IREF_MAX]
                 if C[C_CATCH_DIR] > 0.0:
@@ -518,6 +565,12 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
                     u_req = C[C_KICK_DIR] * C[C_KICK_F]
                     if t - kick_t0 >= C[C_KICK_T] - 1e-15:
                         u_req = -u_req
+                elif phase == PH_CATCH:  # soft landing (rule 11)
+                    s_hat = 1 if vhat > 0.0 else (-1 if vhat < 0.0 else 0)
+                    lmode, u_req = bench_step(
+                        L, M, lmode, xhat, vhat, y[3] if C[C_CATCH_DIR] > 0.0 else y[2],
+                        net_force(P, M, xg, y[2], y[3]), law_force(P, C, xhat, vhat),
+                        friction_moving(P, s_hat, vhat))
                 else:
                     u_req = law_force(P, C, xhat, vhat)
                 iref_u = 0.0
@@ -533,6 +586,7 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
                 rec[n_rec, R_UREQ] = u_req
                 rec[n_rec, R_IREF_U] = iref_u
                 rec[n_rec, R_IREF_L] = iref_l
+                rec[n_rec, R_LMODE] = lmode if phase == PH_CATCH else -1
                 n_rec += 1
             if coil:
                 mu = hyst_mode(mu, y[2], iref_u, hb, hb2)
@@ -564,7 +618,8 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
         quiet = s == 0 and (not coil or (y[2] == 0.0 and y[3] == 0.0 and iref_u == 0.0
                                          and iref_l == 0.0))
         if quiet:
-            i_out = _fill_outputs(P, M, y, 0.0, q, t, t_next, t_out, out, i_out, ytmp, True)
+            i_out = _fill_outputs(P, M, E, mu, ml, y, 0.0, q, t, t_next, t_out, out, i_out, ytmp,
+                                  True)
             if wc > 0.0:
                 z = y[0] + (z - y[0]) * math.exp(-wc * (t_next - t))
             else:
@@ -608,7 +663,7 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
         fac = 10.0 if err == 0.0 else min(10.0, 0.9 * err ** -0.2)
         h_next = h * fac
         for jj in range(4):
-            for c in range(4):
+            for c in range(NY):
                 q[jj, c] = (ks[0, c] * DP[0, jj] + ks[2, c] * DP[2, jj] + ks[3, c] * DP[3, jj]
                             + ks[4, c] * DP[4, jj] + ks[5, c] * DP[5, jj]
                             + ks[6, c] * DP[6, jj])
@@ -697,12 +752,14 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
 
         if best < 0:
             t_new = t_next if last else t + h
-            i_out = _fill_outputs(P, M, y, h, q, t, t_new, t_out, out, i_out, ytmp, False)
+            i_out = _fill_outputs(P, M, E, mu, ml, y, h, q, t, t_new, t_out, out, i_out, ytmp,
+                                  False)
             z = sensor_lag(z, y[0], h, q, h, wc)
             t = t_new
-            for c in range(4):
+            for c in range(NY):
                 y[c] = ynew[c]
             h = h_next
+            i_peak, p_peak = _peaks(E, mu, ml, y, i_peak, p_peak)
             if phase != PH_CATCH:
                 if y[2] > iu_max:
                     iu_max = y[2]
@@ -716,15 +773,16 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
             rk_stages(P, M, E, y, h_ev, s, mu, ml, ks, ytmp, yev, 6)
             n_rhs += 5
         else:
-            for c in range(4):
+            for c in range(NY):
                 yev[c] = y[c]
         t_ev = t + h_ev
-        i_out = _fill_outputs(P, M, y, h, q, t, t_ev, t_out, out, i_out, ytmp, False)
+        i_out = _fill_outputs(P, M, E, mu, ml, y, h, q, t, t_ev, t_out, out, i_out, ytmp, False)
         if h_ev > 0.0:
             z = sensor_lag(z, y[0], h, q, h_ev, wc)
         t = t_ev
-        for c in range(4):
+        for c in range(NY):
             y[c] = yev[c]
+        i_peak, p_peak = _peaks(E, mu, ml, y, i_peak, p_peak)
         h = max(h_next, 1e-9) if h_ev > 0.0 else h
         if phase != PH_CATCH:
             if y[2] > iu_max:
@@ -764,6 +822,8 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
                     if phase == PH_CATCH and stop == C[C_CATCH_DIR]:
                         if math.isnan(info[I_THELD]):
                             info[I_THELD] = t
+                            info[I_ESUP_HELD] = y[4]
+                            info[I_ECU_HELD] = y[5]
                         if stop_when_held:
                             status = ST_HELD
                 else:
@@ -820,6 +880,9 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
     X[X_UREQ] = u_req
     X[X_XHAT] = xhat
     X[X_VHAT] = vhat
+    X[X_ESUP] = y[4]
+    X[X_ECU] = y[5]
+    X[X_LMODE] = lmode
     info[I_NEVENTS] = n_ev
     info[I_NSTEPS] = n_steps
     info[I_NREJECT] = n_rej
@@ -829,5 +892,7 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
     info[I_NSWITCH] = n_switch
     info[I_IU_MAX] = iu_max
     info[I_IL_MAX] = il_max
+    info[I_I_PEAK] = i_peak
+    info[I_P_PEAK] = p_peak
     info[I_NSAMPLES] = k - k_first
     return status

@@ -23,9 +23,9 @@ from typing import Literal
 import numpy as np
 from scipy.interpolate import RectBivariateSpline
 
+from .. import _force as DF
 from ..errors import ParameterError
 from ..magnet import ForceLaw, InverseSquareLaw, TabulatedForceMap
-from . import _force as DF
 
 __all__ = ["CoilModel", "ForceTable"]
 

@@ -16,8 +16,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import _kernel as K
+from .. import _landing_law as LL
 from ..control import Catch, KeyOnLaw
 from ..errors import ParameterError
+from ..landing import LandingLaw
 from ..magnet import force_law_from_params
 from ..params import Params
 from ..simulate import EventLog, Plant, SimulationOptions
@@ -80,6 +82,7 @@ class ControllerRecord:
     u_request: np.ndarray  # force requested before saturation (N); 0 during the catch
     iref_upper: np.ndarray  # current references held until the next sample (A)
     iref_lower: np.ndarray
+    landing_mode: np.ndarray | None = None  # soft landing: 0 approach, 1 track, 2 hold; -1 before
 
 
 @dataclass(frozen=True)
@@ -115,6 +118,11 @@ class DigitalTrajectory:
     seat: StateSample | None = None  # first contact with the catching stop
     t_held: float | None = None
     keyon_current_max: tuple[float, float] = (0.0, 0.0)  # (upper, lower) before the catch
+    supply_energy: np.ndarray | None = None  # cumulative supply energy at the samples (J)
+    supply_power: np.ndarray | None = None  # supply power at the samples (W)
+    # cumulative supply energy and copper loss at the run's start, the catch, the hold and
+    # the end; peak current and supply power of this run (emva.energy)
+    energy_marks: dict | None = None
     target: TargetRegion | None = None
     catch: Catch | None = None
     _plant: Plant | None = field(default=None, repr=False, compare=False)
@@ -160,7 +168,8 @@ class DigitalLoop:
                  v_init: float = 0.0, t_start: float = 0.0,
                  target: TargetRegion | None = None, stop_at_target: bool = False,
                  catch: Catch | None = None, options: DigitalOptions | None = None,
-                 plant: Plant | None = None, stream: int = 0):
+                 plant: Plant | None = None, stream: int = 0,
+                 landing: LandingLaw | None = None):
         self.params = params
         self.control = control if control is not None else KeyOnLaw.from_params(params)
         self.chain = chain or DigitalChain.from_params(params)
@@ -168,6 +177,7 @@ class DigitalLoop:
         self.plant = plant or Plant.from_params(params)
         self.force = ForceTable.from_law(force_law_from_params(params))
         self.catch = catch
+        self.landing = landing if catch is not None else None
         if catch is not None and target is None:
             target = TargetRegion.from_params(params, catch.stop)
         self.target = target
@@ -192,6 +202,7 @@ class DigitalLoop:
         self.E = self._pack_coil(iref_max)
         self.S = self._pack_sensor()
         self.C = self._pack_control()
+        self.L = self._pack_landing(iref_max)
         self.T = self._pack_target()
         self.B, self.A = self.chain.estimator.coefficients()
         self.O = self.options.pack()
@@ -239,6 +250,22 @@ class DigitalLoop:
             c[DK.C_DET_RV] = self.target.rv
         return c
 
+    def landing_delay(self) -> float:
+        """Lag of the velocity estimate the soft landing compensates (s): the
+        estimator's delay at the natural frequency, half a sample (zero-order
+        hold) and the sensor's lag."""
+        ch = self.chain
+        lag = 0.0 if ch.sensor.omega == 0 else 1.0 / ch.sensor.omega
+        return ch.estimator_delay(self.params).delay + 0.5 * ch.sample_period + lag
+
+    def _pack_landing(self, iref_max: float) -> np.ndarray:
+        if self.landing is None:
+            return np.zeros(LL.L_SIZE)
+        self.C[DK.C_CATCH] = DK.CATCH_SOFT
+        d_contact = self.landing.contact_distance or 3.0 * self.chain.sensor.reading_std
+        return self.landing.pack(self.params, self.catch.stop, self.force.data, iref_max,
+                                 delay=self.landing_delay(), contact_distance=d_contact)
+
     def _pack_target(self) -> np.ndarray:
         t = np.zeros(K.T_SIZE)
         if self.target is not None:
@@ -268,6 +295,7 @@ class DigitalLoop:
         X[DK.X_KICK_T0] = t0
         X[DK.X_H] = self.options.h0
         X[DK.X_XHAT] = x
+        X[DK.X_LMODE] = LL.MODE_APPROACH
         X[DK.X_ENTERED] = 0.0
         if self.target is not None and self.target.level(x, v) <= 1.0:
             X[DK.X_ENTERED] = 1.0
@@ -307,11 +335,13 @@ class DigitalLoop:
         ev_t, ev_kind = np.zeros(m), np.zeros(m, dtype=np.int64)
         ev_x, ev_v = np.zeros(m), np.zeros(m)
         info = np.zeros(DK.I_SIZE)
+        self._e_start, self._c_start = float(self.X[DK.X_ESUP]), float(self.X[DK.X_ECU])
         for i in (DK.I_TK, DK.I_XK, DK.I_VK, DK.I_TDET, DK.I_XDET, DK.I_VDET, DK.I_TSEAT,
-                  DK.I_VSEAT, DK.I_THELD):
+                  DK.I_VSEAT, DK.I_THELD, DK.I_ESUP_DET, DK.I_ECU_DET, DK.I_ESUP_HELD,
+                  DK.I_ECU_HELD):
             info[i] = np.nan
         status = DK.digital_kernel(
-            self.plant.P, self.force.data, self.E, self.S, self.C, self.T, self.O, self.B,
+            self.plant.P, self.force.data, self.E, self.S, self.C, self.L, self.T, self.O, self.B,
             self.A, self.X, self.W, noise, float(t_end), t_out, out, rec, ev_t, ev_kind, ev_x,
             ev_v, info)
         return self._result(status, t_out, out, rec, ev_t, ev_kind, ev_x, ev_v, info)
@@ -323,10 +353,15 @@ class DigitalLoop:
         r = rec[:n_rec]
         controller = ControllerRecord(r[:, DK.R_T].copy(), r[:, DK.R_XHAT].copy(),
                                       r[:, DK.R_VHAT].copy(), r[:, DK.R_UREQ].copy(),
-                                      r[:, DK.R_IREF_U].copy(), r[:, DK.R_IREF_L].copy())
+                                      r[:, DK.R_IREF_U].copy(), r[:, DK.R_IREF_L].copy(),
+                                      r[:, DK.R_LMODE].astype(int))
         o = out[:n_out]
         X = self.X
         held = info[DK.I_THELD]
+        marks = {"e_start": self._e_start, "e_catch": float(info[DK.I_ESUP_DET]),
+                 "e_held": float(info[DK.I_ESUP_HELD]), "e_end": float(X[DK.X_ESUP]),
+                 "copper_start": self._c_start, "copper_end": float(X[DK.X_ECU]),
+                 "i_peak": float(info[DK.I_I_PEAK]), "p_peak": float(info[DK.I_P_PEAK])}
         return DigitalTrajectory(
             params=self.params, control=self.control, chain=self.chain,
             t=t_out[:n_out].copy(), x=o[:, DK.OUT_X].copy(), v=o[:, DK.OUT_V].copy(),
@@ -344,6 +379,8 @@ class DigitalLoop:
             seat=_nan_to_none(info[DK.I_TSEAT], self.catch_x(), info[DK.I_VSEAT]),
             t_held=None if math.isnan(held) else float(held),
             keyon_current_max=(float(info[DK.I_IU_MAX]), float(info[DK.I_IL_MAX])),
+            supply_energy=o[:, DK.OUT_ESUP].copy(), supply_power=o[:, DK.OUT_PSUP].copy(),
+            energy_marks=marks,
             target=self.target, catch=self.catch, _plant=self.plant,
         )
 
@@ -368,14 +405,17 @@ def simulate_digital(
     catch: Catch | None = None,
     options: DigitalOptions | None = None,
     plant: Plant | None = None,
+    landing: LandingLaw | None = None,
 ) -> DigitalTrajectory:
     """Simulate the sampled closed loop of Fig. 20 from ``(x_init, v_init)``.
 
     Same signature as :func:`~emva.simulate` plus ``chain`` (default: the
-    parameter set's ``[sensor]`` and ``[coil]`` sections, coil actuation).
+    parameter set's ``[sensor]`` and ``[coil]`` sections, coil actuation);
+    with ``landing`` the catch is the soft-landing law instead of the
+    feed-forward current.
     """
     loop = DigitalLoop(params, control, chain=chain, x_init=x_init, v_init=v_init,
                        t_start=t_start, target=target, stop_at_target=stop_at_target,
-                       catch=catch, options=options, plant=plant)
+                       catch=catch, options=options, plant=plant, landing=landing)
     return loop.run(t_end, t_eval)
 

@@ -1,4 +1,4 @@
-"""Force of one magnet ``F(i, g)`` and its inverse, as the digital kernel reads them (private).
+"""Force of one magnet ``F(i, g)`` and its inverse, as the kernels read them (private).
 
 The table layout is that of :class:`emva.digital.actuator.ForceTable`: code 0,
 the inverse-square law as the unit-current gap curve; code 2, a bicubic
@@ -9,7 +9,7 @@ import math
 
 import numba as nb
 
-from .._curve import curve_eval
+from ._curve import curve_eval
 
 __all__ = ["FORCE_BICUBIC", "FORCE_CLOSED_FORM", "current_for", "force_ig"]
 

@@ -1,0 +1,246 @@
+"""The second phase of the first lift: catching the armature on the stop.
+
+After the key-on law brings the armature into ``Omega`` the paper catches it
+with a fixed (feed-forward) current on the catching coil. :class:`LandingLaw`
+describes the alternative, a soft-landing controller (the compiled law and
+its contract: :mod:`emva._landing_law`): track a reference speed that falls
+linearly to ``v_contact`` at the stop, by cancelling the spring and the
+friction through the force-to-current inversion, then hold with the least
+current that keeps the armature on the stop with a stated margin.
+
+:class:`LandingSummary` is what a landing achieved (contact speed,
+rebounds, landing time, holding current) and, when it is not soft, which
+limit binds; :func:`landing_limits` checks the limits before any simulation.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from typing import Literal
+
+import numpy as np
+
+from . import _landing_law as LL
+from .errors import ParameterError
+from .magnet import ForceLaw
+from .params import Params
+
+__all__ = ["LandingLaw", "LandingLimits", "LandingSummary", "landing_limits", "reach_binding",
+           "summarize_landing"]
+
+Kind = Literal["feedforward", "soft"]
+
+
+@dataclass(frozen=True)
+class LandingLaw:
+    """Soft-landing controller settings (SI units); see ``[landing]`` in docs/parameters.md.
+
+    ``v_contact`` (m/s) and ``slope`` (1/s) define the reference speed
+    ``w_ref(d) = v_contact + slope d`` at distance ``d`` from the stop;
+    ``gain`` (1/s) is the tracking rate; ``hold_margin`` the holding force
+    above the spring force at the stop. The bench settings: ``v_engage``
+    (m/s) and ``force_margin`` of the engagement prediction,
+    ``contact_distance`` (m, 0 = automatic) and ``delay_compensation``.
+    """
+
+    v_contact: float = 0.012
+    slope: float = 300.0
+    gain: float = 500.0
+    hold_margin: float = 0.2
+    v_engage: float = 0.4
+    force_margin: float = 0.85
+    contact_distance: float = 0.0
+    delay_compensation: bool = True
+
+    def __post_init__(self) -> None:
+        for name in ("v_contact", "slope", "gain", "v_engage", "force_margin"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ParameterError(f"landing.{name} = {value:g}: expected a finite number > 0")
+        for name in ("hold_margin", "contact_distance"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0):
+                raise ParameterError(f"landing.{name} = {value:g}: expected a finite number >= 0")
+        if self.force_margin > 1:
+            raise ParameterError(
+                f"landing.force_margin = {self.force_margin:g}: expected a fraction in (0, 1]")
+
+    @classmethod
+    def from_params(cls, params: Params) -> LandingLaw:
+        s = params.landing
+        return cls(s["v_contact"], s["slope"], s["gain"], s["hold_margin"], s["v_engage"],
+                   s["force_margin"], s["contact_distance"], bool(s["delay_compensation"]))
+
+    def time_along_reference(self, d: float) -> float:
+        """Time the reference takes from distance ``d`` (m) to the stop."""
+        return math.log1p(self.slope * d / self.v_contact) / self.slope
+
+    def pack(self, params: Params, stop: str, force_table: np.ndarray, i_limit: float, *,
+             delay: float = 0.0, contact_distance: float | None = None) -> np.ndarray:
+        """The compiled law's parameter array (layout of :mod:`emva._landing_law`).
+
+        ``force_table``: ``F(i, g)`` as the kernels read it; ``i_limit``: the
+        largest current the catching coil is driven to; ``delay``: the
+        estimate's lag to compensate (s).
+        """
+        L = np.zeros(LL.L_SIZE)
+        sigma = 1.0 if stop == "open" else -1.0
+        x_stop = params["plant.x_max"] if stop == "open" else params["plant.x_min"]
+        L[LL.L_M], L[LL.L_K], L[LL.L_X0] = params["plant.m"], params["plant.k"], params.x0
+        L[LL.L_XSTOP], L[LL.L_DIR] = x_stop, sigma
+        L[LL.L_GSTOP] = params["plant.xM"] - x_stop if stop == "open" else x_stop
+        L[LL.L_VC], L[LL.L_LAM], L[LL.L_KAPPA] = self.v_contact, self.slope, self.gain
+        L[LL.L_FHOLD] = self.hold_force(params, stop)
+        L[LL.L_TAU] = delay if self.delay_compensation else 0.0
+        L[LL.L_DCONTACT] = (self.contact_distance if contact_distance is None
+                            else contact_distance)
+        L[LL.L_VENGAGE], L[LL.L_ALPHA] = self.v_engage, self.force_margin
+        L[LL.L_FC], L[LL.L_B] = params["friction.Fc"], params["friction.b"]
+        c = params.coil
+        L[LL.L_R], L[LL.L_V] = c["R"], c["V"]
+        L[LL.L_LS], L[LL.L_LC], L[LL.L_LG] = c["L_leak"], c["L_c"], c["L_g0"]
+        L[LL.L_IMAX] = i_limit
+        L[LL.L_DT_PRED], L[LL.L_T_PRED] = 10e-6, 20e-3
+        return L
+
+    def hold_force(self, params: Params, stop: str) -> float:
+        """Force the catching magnet holds with on the stop (rule 4 of the law)."""
+        x_stop = params["plant.x_max"] if stop == "open" else params["plant.x_min"]
+        return (1.0 + self.hold_margin) * params["plant.k"] * abs(x_stop - params.x0)
+
+
+@dataclass(frozen=True)
+class LandingLimits:
+    """What the coils can do at the stop, before any simulation (SI units).
+
+    ``i_hold_min``: the current whose force equals the spring at the stop;
+    ``i_hold``: with the margin; ``i_limit``: the largest current the
+    catching coil gets (``Imax``, or ``Imax - outer_band`` on the bench).
+    ``hold_ok``: ``i_hold <= i_limit``.
+    """
+
+    i_hold_min: float
+    i_hold: float
+    i_limit: float
+    margin: float
+
+    @property
+    def hold_ok(self) -> bool:
+        return self.i_hold <= self.i_limit
+
+    def binding(self) -> str | None:
+        if self.i_hold < self.i_hold_min:
+            return (f"holding current: {self.i_hold:.2f} A below the {self.i_hold_min:.2f} A "
+                    f"the springs need at the stop")
+        if self.hold_ok:
+            return None
+        return (f"holding current: {self.i_hold:.2f} A ({self.i_hold_min:.2f} A against the "
+                f"springs, {self.margin:+.0%} force margin) above the {self.i_limit:.2f} A the "
+                f"catching coil can carry")
+
+
+def landing_limits(params: Params, law: ForceLaw, landing: LandingLaw, stop: str,
+                   i_limit: float, i_hold: float | None = None) -> LandingLimits:
+    """The holding currents of ``landing`` at ``stop`` against ``i_limit``.
+
+    ``i_hold`` replaces the law's holding current (a feed-forward catch holds
+    with its fixed current).
+    """
+    x_stop = params["plant.x_max"] if stop == "open" else params["plant.x_min"]
+    g = params["plant.xM"] - x_stop if stop == "open" else x_stop
+    spring = params["plant.k"] * abs(x_stop - params.x0)
+    i_min = float(law.current(spring, g))
+    if i_hold is None:
+        i_hold = float(law.current(landing.hold_force(params, stop), g))
+        margin = landing.hold_margin
+    else:
+        margin = float(law.force(i_hold, g)) / spring - 1.0
+    return LandingLimits(i_min, float(i_hold), float(i_limit), margin)
+
+
+@dataclass(frozen=True)
+class LandingSummary:
+    """Outcome of the catch (SI units).
+
+    ``v_contact``: speed at the first contact with the stop after the catch
+    started; ``rebounds`` and ``max_rebound``: flights off the stop after it
+    and the largest distance reached; ``t_landing``: from the start of the
+    catch to the armature held; ``i_hold``: the holding current;
+    ``feasible``: held with a current within the limit; ``soft``: also
+    ``v_contact <= v_target``; ``binding``: the limit that prevents a soft
+    landing (``None`` when it is soft).
+    """
+
+    kind: str
+    v_contact: float
+    rebounds: int
+    max_rebound: float
+    t_landing: float
+    i_hold: float
+    feasible: bool
+    soft: bool
+    binding: str | None
+    v_target: float
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def summarize_landing(kind: str, events, t_start: float, t_held: float | None,
+                      x_stop: float, i_hold: float, limits: LandingLimits, v_target: float,
+                      reach_binding: str | None = None) -> LandingSummary:
+    """Contact speed, rebounds and timing from an event log (``t, kind, x, v``).
+
+    ``t_start``: when the catch started; ``t_held``: when the armature came
+    to rest on the stop (``None``: never); ``reach_binding``: the reason the
+    stop could not be reached, when the caller knows it.
+    """
+    t, kinds, x, v = events.t, events.kind, events.x, events.v
+    after = t >= t_start
+    at_stop = np.isclose(x, x_stop, rtol=0, atol=1e-12)
+    impacts = [j for j in range(t.size) if after[j] and kinds[j] == "impact" and at_stop[j]]
+    v_contact = float(abs(v[impacts[0]])) if impacts else math.nan
+    rebounds, height = 0, 0.0
+    if impacts:
+        end = t_held if t_held is not None else math.inf
+        for j in range(impacts[0], t.size):
+            if t[j] > end:
+                break
+            if kinds[j] == "turn":  # the top of a flight off the stop
+                rebounds += 1
+                height = max(height, abs(x[j] - x_stop))
+    held = t_held is not None
+    feasible = held and limits.hold_ok
+    soft = feasible and v_contact <= v_target
+    binding = None
+    if not soft:
+        binding = limits.binding()
+        if binding is None:
+            if not held:
+                binding = reach_binding or "the armature was not held on the stop"
+            else:
+                binding = (f"contact speed {v_contact:.3g} m/s above the target "
+                           f"{v_target:g} m/s")
+    return LandingSummary(kind, v_contact, rebounds, height,
+                          (t_held - t_start) if held else math.nan, i_hold, feasible, soft,
+                          binding, v_target)
+
+
+def reach_binding(landing_params: np.ndarray, force_table: np.ndarray, x: float, v: float,
+                  i_limit: float) -> str | None:
+    """Why the stop is out of reach from ``(x, v)`` even with ``i_limit`` at once, or ``None``.
+
+    ``landing_params``: the packed law (:meth:`LandingLaw.pack`); the
+    prediction is that of the bench law, with the current at the limit at
+    once and the full force counted on.
+    """
+    L = landing_params.copy()
+    L[LL.L_ALPHA] = 1.0
+    L[LL.L_IMAX] = i_limit
+    sigma = L[LL.L_DIR]
+    d = max(sigma * (L[LL.L_XSTOP] - x), 0.0)
+    if LL.predict_arrival(L, force_table, d, sigma * v, i_limit, LL.INSTANT) >= 0.0:
+        return None
+    return (f"catching force: from x = {x * 1e3:.3f} mm, v = {v:.3f} m/s even "
+            f"{i_limit:.2f} A at once cannot pull the armature to the stop against the springs")
