@@ -26,8 +26,8 @@ from .errors import ParameterError
 from .magnet import ForceLaw
 from .params import Params
 
-__all__ = ["LandingLaw", "LandingLimits", "LandingSummary", "landing_limits", "reach_binding",
-           "summarize_landing"]
+__all__ = ["LandingLaw", "LandingLimits", "LandingSummary", "LandingTrace", "landing_limits",
+           "landing_trace", "reach_binding", "summarize_landing"]
 
 Kind = Literal["feedforward", "soft"]
 
@@ -244,3 +244,55 @@ def reach_binding(landing_params: np.ndarray, force_table: np.ndarray, x: float,
         return None
     return (f"catching force: from x = {x * 1e3:.3f} mm, v = {v:.3f} m/s even "
             f"{i_limit:.2f} A at once cannot pull the armature to the stop against the springs")
+
+
+@dataclass(frozen=True)
+class LandingTrace:
+    """The last ``span`` metres before the stop, from the start of the catch on.
+
+    ``t`` (s), ``x`` (m), ``v`` (m/s), ``i_catch`` and ``i_other`` (A): the
+    catching and the far coil, ``p_supply`` (W): supply power (on the ideal
+    loop the copper-loss estimate ``R i^2`` of the inverted currents);
+    ``x_stop`` and ``chain`` (``"ideal"`` or ``"digital"``).
+    """
+
+    t: np.ndarray
+    x: np.ndarray
+    v: np.ndarray
+    i_catch: np.ndarray
+    i_other: np.ndarray
+    p_supply: np.ndarray
+    x_stop: float
+    span: float
+    chain: str
+    kind: str
+
+
+def landing_trace(result, span: float = 1e-3) -> LandingTrace:
+    """The samples of a key-on result's catch within ``span`` of the stop."""
+    from .magnet import coil_currents, force_law_from_params
+
+    traj = result.trajectory
+    if traj is None or not result.reached:
+        raise ParameterError("landing_trace: the key-on result needs its trajectory and a "
+                             "target entry (keep_trajectory=True)")
+    p = traj.params
+    open_stop = result.target == "open"
+    x_stop = p["plant.x_max"] if open_stop else p["plant.x_min"]
+    digital = hasattr(traj, "i_upper")
+    t_start = getattr(result, "t_detect", math.nan)
+    if not math.isfinite(t_start):
+        t_start = result.t_k
+    keep = (traj.t >= t_start) & (np.abs(traj.x - x_stop) <= span)
+    if digital:
+        iu, il, pw = traj.i_upper[keep], traj.i_lower[keep], traj.supply_power[keep]
+    else:
+        law = traj._plant.law if traj._plant is not None else force_law_from_params(p)
+        split = coil_currents(law, traj.u[keep],
+                              traj.x[keep], p["plant.xM"], p["magnet.Imax"])
+        iu, il = split.i_upper, split.i_lower
+        pw = p["coil.R"] * (iu ** 2 + il ** 2)
+    i_catch, i_other = (il, iu) if open_stop else (iu, il)
+    kind = result.landing.kind if result.landing is not None else "feedforward"
+    return LandingTrace(traj.t[keep], traj.x[keep], traj.v[keep], i_catch, i_other, pw, x_stop,
+                        span, "digital" if digital else "ideal", kind)

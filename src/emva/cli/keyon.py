@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 from ..digital import digital_keyon_many
+from ..errors import EmvaInputError
 from ..keyon import PAPER_EXPERIMENT, keyon_many
+from ..landing import landing_trace
 from ._common import (
     PLOT_SUFFIXES,
     add_output_args,
@@ -31,6 +33,10 @@ def register(sub) -> None:
     p.add_argument("--imax", type=positive_float("--imax"), metavar="A",
                    help="current limit (A), default magnet.Imax")
     p.add_argument("--no-catch", action="store_true", help="stop at the target entry")
+    p.add_argument("--landing", choices=("soft", "feedforward"), help="catch after the entry: "
+                   "the soft-landing controller or the paper's feed-forward current (default "
+                   "landing.kind; docs/landing.md); adds the landing and energy results, and "
+                   "--plot draws the last millimetre")
     p.add_argument("--workers", type=int, default=None, help="parallel processes")
     p.add_argument("--digital", action="store_true", help="also run each gain through the "
                    "digital bench ([sensor], [coil]: sampled loop, sensor, estimator, dead "
@@ -45,17 +51,26 @@ def run(args) -> int:
         params = params.replace({"magnet.Imax": args.imax})
     plot = check_output_path(args.plot, PLOT_SUFFIXES, "--plot")
     gains = args.K if args.K else [params["control.K"]]
+    if args.landing is not None and args.no_catch:
+        raise EmvaInputError("--landing needs a catch: drop --no-catch")
     results = keyon_many(params, gains, target=args.target, law=args.law,
                          catch=not args.no_catch, workers=args.workers,
-                         keep_trajectory=plot is not None)
+                         keep_trajectory=plot is not None, landing=args.landing)
     chains = ["ideal"] * len(results)
     if args.digital:
         bench = digital_keyon_many(params, gains, target=args.target, law=args.law,
-                                   catch=not args.no_catch, keep_trajectory=plot is not None)
+                                   catch=not args.no_catch, keep_trajectory=plot is not None,
+                                   landing=args.landing)
         results = [r for pair in zip(results, bench, strict=True) for r in pair]
         chains = ["ideal", "digital"] * len(bench)
     if plot is not None:
-        results[-1].plot(plot)
+        if args.landing is not None:
+            from ..plotting.landing import plot_landing
+
+            plot_landing([landing_trace(r) for r in results[-(1 + args.digital):]
+                          if r.reached], plot)
+        else:
+            results[-1].plot(plot)
     if args.json:
         rows = [r.to_dict() | ({"chain": c} if args.digital else {})
                 for r, c in zip(results, chains, strict=True)]
@@ -75,6 +90,8 @@ def run(args) -> int:
               f"{r.v_seat:7.3f}")
         for reason in r.spec_failures:
             print(f"        {reason}")
+    if args.landing is not None:
+        _print_landing(results, chains, args.digital)
     if args.digital:
         d = bench[0]
         print(f"digital bench: Ts = {d.sample_period * 1e6:g} us, dead zone eps = "
@@ -93,3 +110,24 @@ def run(args) -> int:
     if plot is not None:
         print(f"figure: {plot}")
     return 0
+
+
+def _print_landing(results, chains, digital: bool) -> None:
+    print(f"{'chain':>7} " * digital
+          + f"{'K (N)':>7} {'catch':>11} {'v_contact':>9} {'rebounds':>8} {'max (um)':>8} "
+          f"{'t_land (ms)':>11} {'i_hold (A)':>10} {'keyon (J)':>9} {'landing (J)':>11} "
+          f"{'hold (W)':>8} {'i_peak (A)':>10} {'p_peak (W)':>10}")
+    for r, c in zip(results, chains, strict=True):
+        s, e = r.landing, r.energy
+        if s is None:
+            continue
+        print(f"{c:>7} " * digital
+              + f"{r.K:7.3f} {s.kind:>11} {s.v_contact:9.4f} {s.rebounds:8d} "
+              f"{s.max_rebound * 1e6:8.2f} {s.t_landing * 1e3:11.2f} {s.i_hold:10.2f} "
+              f"{e.keyon_J:9.3f} {e.landing_J:11.3f} {e.hold_W:8.1f} {e.peak_current_A:10.2f} "
+              f"{e.peak_power_W:10.1f}")
+        if s.binding is not None:
+            print(f"        {'soft landing' if s.kind == 'soft' else 'catch'}: {s.binding}")
+    print("energies: " + ", ".join(sorted({f"{c} = {r.energy.basis}" for r, c in
+                                           zip(results, chains, strict=True)
+                                           if r.energy is not None})))

@@ -15,12 +15,14 @@ from dataclasses import dataclass, replace
 from typing import Literal
 
 from ..control import Catch, KeyOnLaw
+from ..energy import phase_energy
 from ..errors import ParameterError
-from ..keyon import KeyOnResult, natural_rise_time
+from ..keyon import KeyOnResult, _landing_kind, natural_rise_time
+from ..landing import LandingLaw, landing_limits, reach_binding, summarize_landing
 from ..params import Params
 from ..target import TargetRegion
 from .chain import DigitalChain
-from .loop import DigitalOptions, simulate_digital
+from .loop import DigitalLoop, DigitalOptions
 from .sensor import EstimatorDelay
 
 __all__ = ["DigitalKeyOnResult", "digital_keyon", "digital_keyon_many"]
@@ -72,6 +74,7 @@ def digital_keyon(
     samples: int = 20001,
     options: DigitalOptions | None = None,
     keep_trajectory: bool = True,
+    landing: str | None = None,
 ) -> DigitalKeyOnResult:
     """:func:`emva.keyon.keyon` through the digital chain (Fig. 19 on the bench).
 
@@ -79,8 +82,13 @@ def digital_keyon(
     releases it; ``K`` defaults to ``control.K``, ``target`` to
     ``target.stop``, ``law`` to ``control.law``, ``chain`` to the set's
     ``[sensor]`` and ``[coil]``; ``t_end`` to ``2 t_max + 50 ms`` (the run
-    ends earlier once the valve is held).
+    ends earlier once the valve is held). ``landing`` (default
+    ``landing.kind``): ``"feedforward"`` or ``"soft"`` (:mod:`emva.landing`);
+    once held the loop goes on for ``landing.hold_window`` to measure the
+    holding power, and the result carries the landing summary and the
+    supply energy integrated from the coil states.
     """
+    kind = _landing_kind(params, landing)
     target = target or params["target.stop"]
     law = law or params["control.law"]
     if target not in ("open", "closed"):
@@ -94,9 +102,14 @@ def digital_keyon(
     t_end = 2.0 * t_max + 0.05 if t_end is None else t_end
     region = TargetRegion.from_params(params, target)
     catch_obj = Catch(params["control.catch_current"], target) if catch else None
-    traj = simulate_digital(params, control, chain=chain, t_end=t_end, t_eval=samples,
-                            target=region, stop_at_target=not catch, catch=catch_obj,
-                            options=options)
+    law = LandingLaw.from_params(params)
+    loop = DigitalLoop(params, control, chain=chain, target=region, stop_at_target=not catch,
+                       catch=catch_obj, options=options,
+                       landing=law if kind == "soft" else None)
+    traj = loop.run(t_end, samples)
+    summary = energy = None
+    if catch and traj.entry is not None:
+        summary, energy = _bench_landing(params, loop, traj, kind, target, law)
     t_n = natural_rise_time(params)
     imax = params["magnet.Imax"]
     nan = math.nan
@@ -125,8 +138,44 @@ def digital_keyon(
         t_detect=det.t if det else nan, x_detect=det.x if det else nan,
         v_detect=det.v if det else nan, eps=traj.eps,
         estimator_delay=chain.estimator_delay(params), sample_period=chain.sample_period,
-        trajectory=traj if keep_trajectory else None,
+        trajectory=traj if keep_trajectory else None, landing=summary, energy=energy,
     )
+
+
+def _bench_landing(params: Params, loop: DigitalLoop, traj, kind: str, stop: str,
+                   law: LandingLaw):
+    """Landing summary and supply energy of a bench catch; holds on for the window."""
+    i_limit = loop.chain.iref_max(params["magnet.Imax"])
+    ff_current = min(params["control.catch_current"], i_limit)
+    limits = landing_limits(params, loop.plant.law, law, stop, i_limit,
+                            None if kind == "soft" else ff_current)
+    marks = dict(traj.energy_marks)
+    window = params["landing.hold_window"]
+    t_start = traj.detection.t if traj.detection is not None else traj.entry.t
+    why = None
+    if traj.t_held is not None:
+        hold = loop.run(loop.t + window)
+        marks["e_end"], marks["copper_end"] = (hold.energy_marks["e_end"],
+                                               hold.energy_marks["copper_end"])
+        for key in ("i_peak", "p_peak"):
+            marks[key] = max(marks[key], hold.energy_marks[key])
+    else:
+        window = 0.0
+        x, v = ((traj.detection.x, traj.detection.v) if traj.detection is not None
+                else (traj.entry.x, traj.entry.v))
+        if kind == "feedforward":
+            why = reach_binding(law.pack(params, stop, loop.force.data, i_limit),
+                                loop.force.data, x, v, i_limit)
+        else:  # the soft law retries on later approaches: name the run's end
+            why = f"the armature was not held on the stop by t = {loop.t:.4g} s"
+    x_stop = params["plant.x_max"] if stop == "open" else params["plant.x_min"]
+    summary = summarize_landing(kind, traj.events, t_start, traj.t_held, x_stop, limits.i_hold,
+                                limits, params["landing.v_target"], why)
+    energy = phase_energy(marks["e_start"], marks["e_catch"], marks["e_held"], marks["e_end"],
+                          copper_J=marks["copper_end"] - marks["copper_start"],
+                          peak_current_A=marks["i_peak"], peak_power_W=marks["p_peak"],
+                          hold_window=window, basis="bench")
+    return summary, energy
 
 
 def digital_keyon_many(params: Params, gains: Sequence[float], **kw) -> list[DigitalKeyOnResult]:
