@@ -38,6 +38,13 @@ _EXPORTS: dict[str, tuple[str, ...]] = {
     ".keyon": (
         "KeyOnResult", "keyon", "keyon_many", "natural_rise_time",
     ),
+    ".landing": (
+        "LandingLaw", "LandingLimits", "LandingSummary", "LandingTrace", "landing_limits",
+        "landing_trace",
+    ),
+    ".energy": (
+        "EnergyAccount", "fixed_gap_coil_energy", "ideal_energy_estimate", "phase_energy",
+    ),
     ".magnet": (
         "InverseSquareLaw", "TabulatedForceMap", "coil_currents", "force_law_from_params",
     ),
