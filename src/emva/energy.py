@@ -96,6 +96,8 @@ def ideal_energy_estimate(law: ForceLaw, t: np.ndarray, x: np.ndarray, u: np.nda
     e_run = float(cum[-1]) if cum.size else 0.0
     hold_W = R * i_hold ** 2
     e_held = at(t_held)
+    if not math.isfinite(e_held):  # never held: no holding window
+        hold_window = 0.0
     e_end = (e_held if math.isfinite(e_held) else e_run) + hold_W * hold_window
     i_all = np.concatenate([split.i_upper, split.i_lower, [i_hold]])
     return phase_energy(0.0, at(t_catch), e_held, e_end, copper_J=e_end,

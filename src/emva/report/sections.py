@@ -76,7 +76,8 @@ def compute_keyon(params: Params, settings: dict) -> SectionOutput:
 
     r = keyon(params, params["control.K"])
     fig = r.plot()
-    rows = [[k, v] for k, v in r.to_dict().items() if k != "spec_failures"]
+    rows = [[k, v] for k, v in r.to_dict().items()
+            if k not in ("spec_failures", "landing", "energy")]
     numbers = {"keyon_K": r.K, "keyon_x_k": r.x_k, "keyon_v_k": r.v_k, "keyon_t_k": r.t_k,
                "keyon_t_seat": r.t_seat, "keyon_spec_ok": r.spec_ok, "keyon_caught": r.caught}
     exp = PAPER_EXPERIMENT
@@ -89,6 +90,57 @@ def compute_keyon(params: Params, settings: dict) -> SectionOutput:
     return SectionOutput(paragraphs=text, numbers=numbers,
                          figures=[Figure("fig19_keyon", "Fig. 19: the key-on manoeuvre", fig)],
                          tables=[Table("keyon", "Key-on result", ["quantity", "value"], rows)])
+
+
+# -- landing and energy ------------------------------------------------------
+
+
+def compute_landing(params: Params, settings: dict) -> SectionOutput:
+    from ..digital import digital_keyon
+    from ..keyon import keyon
+    from ..landing import landing_trace
+    from ..plotting.landing import plot_landing
+
+    K = params["control.K"]
+    runs = {}
+    for kind in ("feedforward", "soft"):
+        runs[("ideal", kind)] = keyon(params, K, landing=kind)
+        runs[("bench", kind)] = digital_keyon(params, K, landing=kind)
+    cols = [f"{chain}, {kind}" for chain, kind in runs]
+    land_keys = ("v_contact", "rebounds", "max_rebound", "t_landing", "i_hold", "feasible",
+                 "soft", "binding")
+    energy_keys = ("keyon_J", "landing_J", "hold_W", "copper_J", "peak_current_A",
+                   "peak_power_W", "total_J", "basis")
+    rows = []
+    for key in land_keys:
+        rows.append([key] + [getattr(r.landing, key) if r.landing else None
+                             for r in runs.values()])
+    for key in energy_keys:
+        rows.append([key] + [getattr(r.energy, key) if r.energy else None
+                             for r in runs.values()])
+    traces = [landing_trace(r) for r in runs.values() if r.reached]
+    fig = plot_landing(traces)
+    out = SectionOutput(
+        figures=[Figure("landing_last_mm", "The last millimetre of each catch", fig)],
+        tables=[Table("landing", f"Catch after the key-on at K = {K:g} N: feed-forward "
+                      "against soft landing", ["quantity", *cols], rows)])
+    ff, soft = runs[("ideal", "feedforward")], runs[("ideal", "soft")]
+    bff, bsoft = runs[("bench", "feedforward")], runs[("bench", "soft")]
+
+    def v(r):
+        return r.landing.v_contact if r.landing else math.nan
+
+    out.paragraphs.append(
+        f"Ideal loop: the feed-forward catch lands at {v(ff):.3f} m/s, the soft landing at "
+        f"{v(soft):.4f} m/s and holds with {soft.landing.i_hold if soft.landing else math.nan:.2f}"
+        f" A instead of {params['control.catch_current']:g} A. Virtual bench: feed-forward "
+        f"{v(bff):.3f} m/s, soft {v(bsoft):.3f} m/s"
+        + (f" ({bsoft.landing.binding})" if bsoft.landing and bsoft.landing.binding else "")
+        + ". Energies on the ideal loop are copper-loss estimates of the inverted currents; on "
+        "the bench they are integrated from the coil states and switching voltages.")
+    out.numbers.update({"landing_v_ideal_ff": v(ff), "landing_v_ideal_soft": v(soft),
+                        "landing_v_bench_ff": v(bff), "landing_v_bench_soft": v(bsoft)})
+    return out
 
 
 # -- tuning (Table IV) -------------------------------------------------------
@@ -428,6 +480,9 @@ SECTIONS: list[Section] = [
             ("plant", "friction", "impact", "magnet", "control", "target", "coil", "sensor"),
             compute_bench, _quick_full({"dk": 1.0}, {"dk": 0.25})),
     Section("keyon", "The key-on manoeuvre at the chosen gain (Fig. 19)",
-            ("plant", "friction", "impact", "magnet", "control", "target"), compute_keyon,
-            _quick_full({}, {})),
+            ("plant", "friction", "impact", "magnet", "control", "target", "landing", "coil"),
+            compute_keyon, _quick_full({}, {})),
+    Section("landing", "Landing and energy",
+            ("plant", "friction", "impact", "magnet", "control", "target", "coil", "sensor",
+             "landing"), compute_landing, _quick_full({}, {})),
 ]
