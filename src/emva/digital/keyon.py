@@ -102,14 +102,14 @@ def digital_keyon(
     t_end = 2.0 * t_max + 0.05 if t_end is None else t_end
     region = TargetRegion.from_params(params, target)
     catch_obj = Catch(params["control.catch_current"], target) if catch else None
-    law = LandingLaw.from_params(params)
+    landing_law = LandingLaw.from_params(params)
     loop = DigitalLoop(params, control, chain=chain, target=region, stop_at_target=not catch,
                        catch=catch_obj, options=options,
-                       landing=law if kind == "soft" else None)
+                       landing=landing_law if kind == "soft" else None)
     traj = loop.run(t_end, samples)
     summary = energy = None
     if catch and traj.entry is not None:
-        summary, energy = _bench_landing(params, loop, traj, kind, target, law)
+        summary, energy = _bench_landing(params, loop, traj, kind, target, landing_law)
     t_n = natural_rise_time(params)
     imax = params["magnet.Imax"]
     nan = math.nan
