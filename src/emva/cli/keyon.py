@@ -38,6 +38,11 @@ def register(sub) -> None:
                    "landing.kind; docs/landing.md); adds the landing and energy results, and "
                    "--plot draws the last millimetre")
     p.add_argument("--workers", type=int, default=None, help="parallel processes")
+    p.add_argument("--montecarlo", type=int, metavar="N", help="instead of one run: N seeded "
+                   "landings over drawn valves (friction +-20 %%, springs and mass +-5 %%, coil "
+                   "resistance +-10 %%, supply 10-14 V) on the ideal loop, or on the bench with "
+                   "--digital; the probability of a soft landing with its 95 %% band")
+    p.add_argument("--seed", type=int, default=0, help="seed of the --montecarlo draws")
     p.add_argument("--digital", action="store_true", help="also run each gain through the "
                    "digital bench ([sensor], [coil]: sampled loop, sensor, estimator, dead "
                    "zone, hysteresis coils; docs/digital.md) and show both in one table")
@@ -49,6 +54,8 @@ def run(args) -> int:
     params = params_from_args(args)
     if args.imax is not None:
         params = params.replace({"magnet.Imax": args.imax})
+    if args.montecarlo is not None:
+        return _run_montecarlo(args, params)
     plot = check_output_path(args.plot, PLOT_SUFFIXES, "--plot")
     gains = args.K if args.K else [params["control.K"]]
     if args.landing is not None and args.no_catch:
@@ -131,3 +138,25 @@ def _print_landing(results, chains, digital: bool) -> None:
     print("energies: " + ", ".join(sorted({f"{c} = {r.energy.basis}" for r, c in
                                            zip(results, chains, strict=True)
                                            if r.energy is not None})))
+
+
+def _run_montecarlo(args, params) -> int:
+    from ..landing_robustness import landing_monte_carlo
+
+    if args.montecarlo < 1:
+        raise EmvaInputError(f"--montecarlo {args.montecarlo}: expected at least 1 sample")
+    if args.K is not None and len(args.K) > 1:
+        raise EmvaInputError("--montecarlo takes one gain: give a single --K")
+    mc = landing_monte_carlo(params, args.montecarlo, seed=args.seed,
+                             K=args.K[0] if args.K else None, kind=args.landing or "soft",
+                             digital=args.digital, workers=args.workers)
+    if args.json:
+        print_json(mc.to_dict())
+        return 0
+    lo, hi = mc.band
+    d = mc.to_dict()
+    print(f"{mc.n} {mc.kind} landings on the {mc.chain} loop (seed {mc.seed}): "
+          f"P(held, v_contact <= {mc.v_target:g} m/s) = {mc.probability:.3f}, 95 % band "
+          f"[{lo:.3f}, {hi:.3f}]; median contact {d['v_contact_median']} m/s, "
+          f"largest {d['v_contact_max']} m/s")
+    return 0
