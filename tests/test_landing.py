@@ -78,8 +78,8 @@ def test_ideal_energy_estimate_splits_the_run_into_its_phases():
 
 
 def test_landing_parameters_are_validated():
-    with pytest.raises(ParameterError, match="landing.kind"):
-        variant(landing__kind="gentle")
+    with pytest.raises(ParameterError, match="landing"):
+        keyon(preset(), 22.0, landing="gentle")
     with pytest.raises(ParameterError, match="landing.v_contact"):
         variant(landing__v_contact=0.0)
     with pytest.raises(ParameterError, match="landing.force_margin"):

@@ -213,7 +213,8 @@ def test_entries_of_other_inputs_are_recomputed_without_notice(clean, stand_ins,
     out = _copy(clean, tmp_path / "r")
     params = emva.load_params().replace({"coil.R": 0.6})
     capsys.readouterr()
-    assert _build(out, params).computed == ["model", "bench"]
+    # the coils are read by the model table, the bench and the landing (its energies)
+    assert _build(out, params).computed == ["model", "bench", "landing"]
     assert capsys.readouterr().err == ""
 
 

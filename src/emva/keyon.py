@@ -127,12 +127,13 @@ def keyon(
     The valve starts at rest at ``x0``; the kick-off of ``[control]``
     releases it (a kick-off towards the target's stop, unless the file says
     otherwise). ``t_end`` defaults to ``t_max`` plus time for the catch.
-    ``landing`` (default ``landing.kind``): ``"feedforward"``, the paper's
-    fixed catching current, or ``"soft"``, the soft-landing law of
-    :mod:`emva.landing`; the result then carries the landing summary and
-    the energy estimate (copper loss of the inverted currents).
+    ``landing``: ``"feedforward"``, the paper's fixed catching current, or
+    ``"soft"``, the soft-landing law of :mod:`emva.landing` (settings in
+    ``[landing]``); the result then carries the landing summary and the
+    energy estimate (copper loss of the inverted currents). ``None`` (the
+    default): the feed-forward catch without those.
     """
-    kind = _landing_kind(params, landing)
+    kind = _landing_kind(landing)
     target = target or params["target.stop"]
     law = law or params["control.law"]
     control = control or KeyOnLaw.from_params(params)
@@ -185,7 +186,7 @@ def keyon(
             j = int(np.argmax(after))
             v_seat = float(abs(ev.v[j]))
     summary = energy = None
-    if catch and reached:
+    if catch and reached and kind is not None:
         summary, energy = _ideal_landing(params, plant, traj, kind, target, t_k,
                                          t_seat if caught else None, catch_obj)
     return KeyOnResult(
@@ -198,11 +199,10 @@ def keyon(
     )
 
 
-def _landing_kind(params: Params, landing: str | None) -> str:
-    kind = landing or params["landing.kind"]
-    if kind not in ("feedforward", "soft"):
-        raise ParameterError(f"landing.kind = {kind!r}: expected 'feedforward' or 'soft'")
-    return kind
+def _landing_kind(landing: str | None) -> str | None:
+    if landing not in (None, "feedforward", "soft"):
+        raise ParameterError(f"landing = {landing!r}: expected 'feedforward' or 'soft'")
+    return landing
 
 
 def _ideal_landing(params: Params, plant: Plant, traj: Trajectory, kind: str, stop: str,

@@ -204,9 +204,6 @@ SCHEMA: dict[str, tuple[Key, ...]] = {
            "velocity's noise, used when no eps is given.", default=3.0, lo=0, hi=100),
     ),
     "landing": (
-        _k("kind", "", "Catch after the key-on: 'feedforward' (the paper's fixed current on "
-           "the catching coil) or 'soft' (the landing controller of docs/landing.md).",
-           default="feedforward", choices=("feedforward", "soft"), kind=str),
         _k("v_contact", "m/s", "Contact speed of the soft landing's reference profile.",
            default=0.012, lo=0, hi=10, lo_open=True),
         _k("slope", "1/s", "Slope of the reference speed against the distance to the stop "

@@ -34,9 +34,9 @@ def register(sub) -> None:
                    help="current limit (A), default magnet.Imax")
     p.add_argument("--no-catch", action="store_true", help="stop at the target entry")
     p.add_argument("--landing", choices=("soft", "feedforward"), help="catch after the entry: "
-                   "the soft-landing controller or the paper's feed-forward current (default "
-                   "landing.kind; docs/landing.md); adds the landing and energy results, and "
-                   "--plot draws the last millimetre")
+                   "the soft-landing controller or the paper's feed-forward current "
+                   "(docs/landing.md); adds the landing and energy results, and --plot draws "
+                   "the last millimetre")
     p.add_argument("--workers", type=int, default=None, help="parallel processes")
     p.add_argument("--montecarlo", type=int, metavar="N", help="instead of one run: N seeded "
                    "landings over drawn valves (friction +-20 %%, springs and mass +-5 %%, coil "

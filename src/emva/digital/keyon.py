@@ -82,13 +82,14 @@ def digital_keyon(
     releases it; ``K`` defaults to ``control.K``, ``target`` to
     ``target.stop``, ``law`` to ``control.law``, ``chain`` to the set's
     ``[sensor]`` and ``[coil]``; ``t_end`` to ``2 t_max + 50 ms`` (the run
-    ends earlier once the valve is held). ``landing`` (default
-    ``landing.kind``): ``"feedforward"`` or ``"soft"`` (:mod:`emva.landing`);
-    once held the loop goes on for ``landing.hold_window`` to measure the
-    holding power, and the result carries the landing summary and the
-    supply energy integrated from the coil states.
+    ends earlier once the valve is held). ``landing``: ``"feedforward"`` or
+    ``"soft"`` (:mod:`emva.landing`); once held the loop goes on for
+    ``landing.hold_window`` to measure the holding power, and the result
+    carries the landing summary and the supply energy integrated from the
+    coil states. ``None`` (the default): the feed-forward catch without
+    those.
     """
-    kind = _landing_kind(params, landing)
+    kind = _landing_kind(landing)
     target = target or params["target.stop"]
     law = law or params["control.law"]
     if target not in ("open", "closed"):
@@ -102,14 +103,15 @@ def digital_keyon(
     t_end = 2.0 * t_max + 0.05 if t_end is None else t_end
     region = TargetRegion.from_params(params, target)
     catch_obj = Catch(params["control.catch_current"], target) if catch else None
-    landing_law = LandingLaw.from_params(params)
+    landing_law = LandingLaw.from_params(params) if kind == "soft" else None
     loop = DigitalLoop(params, control, chain=chain, target=region, stop_at_target=not catch,
                        catch=catch_obj, options=options,
-                       landing=landing_law if kind == "soft" else None)
+                       landing=landing_law)
     traj = loop.run(t_end, samples)
     summary = energy = None
-    if catch and traj.entry is not None:
-        summary, energy = _bench_landing(params, loop, traj, kind, target, landing_law)
+    if catch and traj.entry is not None and kind is not None:
+        summary, energy = _bench_landing(params, loop, traj, kind, target,
+                                         landing_law or LandingLaw.from_params(params))
     t_n = natural_rise_time(params)
     imax = params["magnet.Imax"]
     nan = math.nan
