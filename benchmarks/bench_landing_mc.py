@@ -19,6 +19,7 @@ import time
 
 import emva
 from emva.landing_robustness import landing_monte_carlo
+from emva.runner import make_runner
 
 
 def main() -> int:
@@ -30,12 +31,13 @@ def main() -> int:
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     params = emva.load_params()
-    landing_monte_carlo(params, 1, seed=args.seed, workers=1)  # compile once, outside the timing
+    landing_monte_carlo(params, 1, seed=args.seed)  # compile once, outside the timing
     t0 = time.perf_counter()
-    ref = landing_monte_carlo(params, args.reference, seed=args.seed, workers=1)
+    ref = landing_monte_carlo(params, args.reference, seed=args.seed)
     t_ref = (time.perf_counter() - t0) / args.reference
     t0 = time.perf_counter()
-    mc = landing_monte_carlo(params, args.samples, seed=args.seed, workers=args.workers)
+    with make_runner(args.workers) as runner:
+        mc = landing_monte_carlo(params, args.samples, seed=args.seed, runner=runner)
     wall = time.perf_counter() - t0
     per = wall / args.samples
     # same draws, same landings: the first samples agree with the serial reference

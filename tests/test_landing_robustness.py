@@ -21,8 +21,8 @@ def test_wilson_band_closed_forms():
 
 
 def test_ideal_landings_over_drawn_valves_are_seeded_and_soft():
-    first = landing_monte_carlo(preset(), 6, seed=3, digital=False, workers=1)
-    again = landing_monte_carlo(preset(), 6, seed=3, digital=False, workers=1)
+    first = landing_monte_carlo(preset(), 6, seed=3, digital=False)
+    again = landing_monte_carlo(preset(), 6, seed=3, digital=False)
     assert np.array_equal(first.v_contact, again.v_contact, equal_nan=True)
     assert first.samples["coil.V"].min() >= 10 and first.samples["coil.V"].max() <= 14
     assert np.all(first.samples["friction.Fs"] >= first.samples["friction.Fc"])
@@ -37,6 +37,6 @@ def test_ideal_landings_over_drawn_valves_are_seeded_and_soft():
 
 def test_bad_ranges_are_refused():
     with pytest.raises(ParameterError, match="friction"):
-        landing_monte_carlo(preset(), 2, friction=1.5, digital=False, workers=1)
+        landing_monte_carlo(preset(), 2, friction=1.5, digital=False)
     with pytest.raises(ParameterError, match="supply"):
-        landing_monte_carlo(preset(), 2, supply=(14.0, 10.0), digital=False, workers=1)
+        landing_monte_carlo(preset(), 2, supply=(14.0, 10.0), digital=False)

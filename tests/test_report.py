@@ -83,22 +83,19 @@ def test_model_determined_rows_pass(quick_report):
 def test_editing_friction_recomputes_only_what_depends_on_it(tmp_path):
     params = emva.load_params()
     subset = ["model", "magnet", "keyon"]
-    first = build_report(params, tmp_path, quick=True, progress=None, sections=subset,
-                         workers=1)
+    first = build_report(params, tmp_path, quick=True, progress=None, sections=subset)
     assert sorted(first.computed) == sorted(subset)
-    again = build_report(params, tmp_path, quick=True, progress=None, sections=subset,
-                         workers=1)
+    again = build_report(params, tmp_path, quick=True, progress=None, sections=subset)
     assert again.computed == [] and sorted(again.reused) == sorted(subset)
     edited = build_report(params.replace({"friction.Fc": 4.2}), tmp_path, quick=True,
-                          progress=None, sections=subset, workers=1)
+                          progress=None, sections=subset)
     assert sorted(edited.computed) == ["keyon", "model"]
     assert edited.reused == ["magnet"]
 
 
 def test_a_users_valve_gets_no_paper_column(tmp_path):
     params = emva.load_params().replace({"friction.Fc": 4.2})
-    result = build_report(params, tmp_path, quick=True, progress=None, sections=["model"],
-                          workers=1)
+    result = build_report(params, tmp_path, quick=True, progress=None, sections=["model"])
     assert result.comparison.columns == ["quantity", "this valve"]
 
 
@@ -172,10 +169,12 @@ def _report_script(out: Path, overrides: dict, workers: int, sections: list[str]
     """A report run in a subprocess: the command line's status and last line on Ctrl-C."""
     return [sys.executable, "-c", (
         "import sys, emva\nfrom emva.report import build_report\n"
+        "from emva.runner import make_runner\n"
         f"params = emva.load_params()\nparams = params.replace({overrides!r}) if "
         f"{bool(overrides)} else params\n"
         "try:\n"
-        f"    build_report(params, {str(out)!r}, quick=True, workers={workers}, "
+        f"    with make_runner({workers}) as runner:\n"
+        f"        build_report(params, {str(out)!r}, quick=True, runner=runner, "
         f"sections={sections!r})\n"
         "except KeyboardInterrupt:\n"
         "    print('emva: interrupted', file=sys.stderr)\n    sys.exit(130)\n")]
@@ -214,7 +213,7 @@ def test_an_interrupted_report_resumes_with_every_finished_section(quick_report,
     subset = ["model", "magnet", "keyon"]
     finished = _interrupt_after_first_staged(_start(_report_script(out, {}, 1, subset)), out)
     assert not (out / "index.html").exists()
-    result = build_report(emva.load_params(), out, quick=True, progress=None, workers=1,
+    result = build_report(emva.load_params(), out, quick=True, progress=None,
                           sections=subset)
     assert finished in result.reused
     assert sorted(result.computed + result.reused) == sorted(subset)
@@ -222,7 +221,7 @@ def test_an_interrupted_report_resumes_with_every_finished_section(quick_report,
     # the files of a clean run, byte for byte; the page apart from its date
     assert _vouched(out, subset) == _vouched(clean, subset)
     fresh = tmp_path / "fresh"
-    build_report(emva.load_params(), fresh, quick=True, progress=None, workers=1,
+    build_report(emva.load_params(), fresh, quick=True, progress=None,
                  sections=subset)
     assert _page(out) == _page(fresh)
     assert (out / "tables" / "paper_comparison.csv").read_bytes() == (
@@ -233,12 +232,11 @@ def test_the_same_values_from_a_file_reuse_the_sections_and_name_their_source(tm
     # before: Table I's text named the source, which is not in the cache key, so
     # the preset's text was reused for a file with the same values
     preset = emva.load_params()
-    build_report(preset, tmp_path, quick=True, progress=None, sections=["model"], workers=1)
+    build_report(preset, tmp_path, quick=True, progress=None, sections=["model"])
     path = tmp_path / "myvalve.toml"
     path.write_text(preset.to_toml())
     from_file = emva.load_params(path)
-    result = build_report(from_file, tmp_path, quick=True, progress=None, sections=["model"],
-                          workers=1)
+    result = build_report(from_file, tmp_path, quick=True, progress=None, sections=["model"])
     assert result.reused == ["model"]
     page = (tmp_path / "index.html").read_text()
     assert str(path) in page and "preset dibernardo2012" not in page

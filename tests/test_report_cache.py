@@ -58,8 +58,7 @@ def stand_ins(monkeypatch):
 
 
 def _build(out: Path, params=None, **kw):
-    return build_report(params or emva.load_params(), out, quick=True, progress=None,
-                        workers=1, **kw)
+    return build_report(params or emva.load_params(), out, quick=True, progress=None, **kw)
 
 
 def _published(out: Path) -> dict[str, bytes]:

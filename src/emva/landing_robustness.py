@@ -19,6 +19,7 @@ import numpy as np
 
 from .errors import ParameterError
 from .params import Params
+from .runner import Runner, serial
 
 __all__ = ["LandingMonteCarlo", "landing_monte_carlo"]
 
@@ -104,8 +105,9 @@ def landing_monte_carlo(params: Params, n: int = 1000, *, seed: int = 0, K: floa
                         kind: str = "soft", digital: bool = True, friction: float = 0.2,
                         spring_mass: float = 0.05, resistance: float = 0.1,
                         supply: tuple[float, float] = (10.0, 14.0),
-                        workers: int | None = None) -> LandingMonteCarlo:
-    """``n`` seeded landings over drawn valves (see the module docstring)."""
+                        runner: Runner | None = None) -> LandingMonteCarlo:
+    """``n`` seeded landings over drawn valves (see the module docstring), the
+    landings as tasks of ``runner`` (default: here, one after the other)."""
     if n < 1:
         raise ParameterError(f"n = {n}: expected at least one sample")
     for name, rel in (("friction", friction), ("spring_mass", spring_mass),
@@ -114,13 +116,10 @@ def landing_monte_carlo(params: Params, n: int = 1000, *, seed: int = 0, K: floa
             raise ParameterError(f"{name} = {rel:g}: expected a fraction in [0, 1)")
     if not 0 < supply[0] <= supply[1]:
         raise ParameterError(f"supply = {supply}: expected 0 < low <= high volts")
-    from .bifurcation.parallel import make_runner
-
     K = params["control.K"] if K is None else float(K)
     draws = _draw(params, n, seed, friction, spring_mass, resistance, supply)
     jobs = [(params, d, K, kind, digital) for d in draws]
-    with make_runner(workers) as runner:
-        out = runner.map(_one, jobs)
+    out = serial(runner).map(_one, jobs, stage="landings")
     v = np.array([o[0] for o in out])
     soft = np.array([o[1] for o in out], dtype=bool)
     samples = {key: np.array([d[key] for d in draws]) for key in draws[0]}

@@ -40,13 +40,13 @@ import numpy as np
 
 from ..errors import EmvaInputError
 from ..params import Params
+from ..runner import Runner, serial
 from ..simulate import Plant
 from ..target import TargetRegion
 from ._numerics import bisect_predicate
 from .equilibria import equilibrium_set
 from .landmarks import _edge_grows, _grows_from, _max_gain
 from .orbits import OrbitOptions, analyse_orbits
-from .parallel import Runner, SerialRunner
 from .returnmap import ReturnMap
 from .second import SecondParameter
 
@@ -579,8 +579,7 @@ def design_atlas(params: Params, param: str, options: AtlasOptions, *,
         for direction in (-1, 1):
             if (direction < 0 and p0 > p_lo) or (direction > 0 and p0 < p_hi):
                 tasks.append((name, params, second, start, direction, options, states[name]))
-    runner = runner or SerialRunner()
-    traced = runner.map(_trace, tasks)
+    traced = serial(runner).map(_trace, tasks, stage="atlas curves")
     for name in options.curves:
         if name == "hopf" or name not in seeds:
             continue

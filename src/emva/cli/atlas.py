@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..bifurcation import make_runner
 from ..bifurcation.atlas import CURVES, AtlasOptions, design_atlas
 from ..bifurcation.atlas_map import brute_force_map
 from ..errors import EmvaInputError
@@ -12,13 +11,16 @@ from ._common import (
     PLOT_SUFFIXES,
     add_output_args,
     add_param_args,
+    add_run_args,
     check_output_path,
     finite_float,
     params_from_args,
     positive_float,
+    positive_int,
     print_json,
+    runner_from_args,
+    with_timings,
 )
-from .bifurcation import add_parallel_args, positive_int
 
 
 def register(sub) -> None:
@@ -46,7 +48,7 @@ def register(sub) -> None:
                    help="also a brute-force map of NK gains x NP values of the parameter")
     p.add_argument("--out", metavar="FILE.parquet",
                    help="store of the map (resumable: finished cells are not recomputed)")
-    add_parallel_args(p)
+    add_run_args(p)
     add_output_args(p)
     p.set_defaults(func=run)
 
@@ -64,7 +66,7 @@ def run(args) -> int:
         raise EmvaInputError(f"--range {lo:g} {hi:g}: expected the lower value first")
     opts = AtlasOptions((lo, hi), tuple(args.curves or CURVES), kmin=args.kmin,
                         kmax=args.kmax, tol=args.tol)
-    with make_runner(args.workers, args.scheduler) as runner:
+    with runner_from_args(args) as runner:
         result = design_atlas(params, args.param, opts, runner=runner)
         if args.map is not None:
             nk, n_p = args.map
@@ -75,7 +77,7 @@ def run(args) -> int:
     if plot is not None:
         result.plot(plot)
     if args.json:
-        print_json(result.to_dict())
+        print_json(with_timings(result.to_dict(), runner))
         return 0
     d = result.to_dict()
     print(f"{result.second.label()} in [{lo:g}, {hi:g}] (nominal {result.second.nominal:g}); "

@@ -10,10 +10,13 @@ from ._common import (
     PLOT_SUFFIXES,
     add_output_args,
     add_param_args,
+    add_run_args,
     check_output_path,
     params_from_args,
     positive_float,
     print_json,
+    runner_from_args,
+    with_timings,
 )
 
 
@@ -37,7 +40,6 @@ def register(sub) -> None:
                    "the soft-landing controller or the paper's feed-forward current "
                    "(docs/landing.md); adds the landing and energy results, and --plot draws "
                    "the last millimetre")
-    p.add_argument("--workers", type=int, default=None, help="parallel processes")
     p.add_argument("--montecarlo", type=int, metavar="N", help="instead of one run: N seeded "
                    "landings over drawn valves (friction +-20 %%, springs and mass +-5 %%, coil "
                    "resistance +-10 %%, supply 10-14 V) on the ideal loop, or on the bench with "
@@ -46,6 +48,7 @@ def register(sub) -> None:
     p.add_argument("--digital", action="store_true", help="also run each gain through the "
                    "digital bench ([sensor], [coil]: sampled loop, sensor, estimator, dead "
                    "zone, hysteresis coils; docs/digital.md) and show both in one table")
+    add_run_args(p)
     add_output_args(p)
     p.set_defaults(func=run)
 
@@ -60,9 +63,10 @@ def run(args) -> int:
     gains = args.K if args.K else [params["control.K"]]
     if args.landing is not None and args.no_catch:
         raise EmvaInputError("--landing needs a catch: drop --no-catch")
-    results = keyon_many(params, gains, target=args.target, law=args.law,
-                         catch=not args.no_catch, workers=args.workers,
-                         keep_trajectory=plot is not None, landing=args.landing)
+    with runner_from_args(args) as runner:
+        results = keyon_many(params, gains, target=args.target, law=args.law,
+                             catch=not args.no_catch, runner=runner,
+                             keep_trajectory=plot is not None, landing=args.landing)
     chains = ["ideal"] * len(results)
     if args.digital:
         bench = digital_keyon_many(params, gains, target=args.target, law=args.law,
@@ -81,7 +85,7 @@ def run(args) -> int:
     if args.json:
         rows = [r.to_dict() | ({"chain": c} if args.digital else {})
                 for r, c in zip(results, chains, strict=True)]
-        print_json(rows if len(rows) > 1 else rows[0])
+        print_json(with_timings(rows if len(rows) > 1 else rows[0], runner))
         return 0
     print(f"natural rise time t_n = {results[0].t_n * 1e3:.3f} ms, "
           f"t_max = {results[0].t_max * 1e3:.1f} ms, Imax = {results[0].imax:g} A")
@@ -147,9 +151,10 @@ def _run_montecarlo(args, params) -> int:
         raise EmvaInputError(f"--montecarlo {args.montecarlo}: expected at least 1 sample")
     if args.K is not None and len(args.K) > 1:
         raise EmvaInputError("--montecarlo takes one gain: give a single --K")
-    mc = landing_monte_carlo(params, args.montecarlo, seed=args.seed,
-                             K=args.K[0] if args.K else None, kind=args.landing or "soft",
-                             digital=args.digital, workers=args.workers)
+    with runner_from_args(args) as runner:
+        mc = landing_monte_carlo(params, args.montecarlo, seed=args.seed,
+                                 K=args.K[0] if args.K else None, kind=args.landing or "soft",
+                                 digital=args.digital, runner=runner)
     if args.json:
         print_json(mc.to_dict())
         return 0

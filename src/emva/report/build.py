@@ -7,13 +7,13 @@ import sys
 import threading
 import time
 from collections.abc import Callable, Iterator
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import EmvaInputError
 from ..params import Params, recording_reads
+from ..runner import Runner, serial
 from ._base import SectionOutput, Table
 from ._cache import ReportFolder, notice, write_atomic, write_csv
 from ._html import render_page
@@ -30,6 +30,10 @@ class ReportResult:
     reused: list[str]
     comparison: Table
     seconds: float
+
+
+def _section_task(task: tuple) -> str:
+    return _run_section(*task)
 
 
 def _run_section(name: str, params: Params, quick: bool, out_dir: str, key: str) -> str:
@@ -82,7 +86,7 @@ def build_report(
     out_dir: str | Path = "report",
     *,
     quick: bool = False,
-    workers: int | None = None,
+    runner: Runner | None = None,
     progress: Callable[[str], None] | None = _stderr_progress,
     sections: list[str] | None = None,
     wait: float = 0.0,
@@ -95,7 +99,8 @@ def build_report(
     interrupted run. Each computed section is published whole, its figures,
     tables and cache entry together, once every section is done. One report
     writes into a folder at a time: another one waits ``wait`` seconds, then
-    :class:`~emva.report.FolderBusyError`.
+    :class:`~emva.report.FolderBusyError`. The sections to compute are tasks
+    of ``runner`` (default: here, in order).
     """
     start = time.perf_counter()
     out = Path(out_dir)
@@ -109,11 +114,11 @@ def build_report(
         if lock.stale_owner:
             notice(f"took over the lock of a run that ended without releasing it "
                    f"({lock.stale_owner})")
-        return _build_locked(params, out, quick=quick, workers=workers,
+        return _build_locked(params, out, quick=quick, runner=serial(runner),
                              say=progress or (lambda _m: None), sections=sections, start=start)
 
 
-def _build_locked(params: Params, out: Path, *, quick: bool, workers: int | None,
+def _build_locked(params: Params, out: Path, *, quick: bool, runner: Runner,
                   say: Callable[[str], None], sections: list[str] | None,
                   start: float) -> ReportResult:
     folder = ReportFolder(out)
@@ -139,26 +144,18 @@ def _build_locked(params: Params, out: Path, *, quick: bool, workers: int | None
     say(f"computing {len(todo)} of {len(chosen)} sections"
         f"{' (quick mode)' if quick else ''}...")
     if todo:
-        if workers == 1 or len(todo) == 1:
-            for s in todo:
-                t0 = time.perf_counter()
-                _run_section(s.name, params, quick, out_path, keys[s.name])
-                n_done += 1
-                say(f"[{n_done}/{len(todo)}]    {s.title} ({time.perf_counter() - t0:.1f} s)")
-        else:
-            with ProcessPoolExecutor(max_workers=workers) as pool:
-                kernels = ["ideal"] + (["digital"] if any(s.name == "bench" for s in todo)
-                                       else [])
-                warm = list(pool.map(_warm_up, kernels))
-                say(f"simulators ready ({max(warm):.1f} s)")
-                futures = {pool.submit(_run_section, s.name, params, quick, out_path,
-                                       keys[s.name]): s for s in todo}
-                for fut in as_completed(futures):
-                    s = futures[fut]
-                    fut.result()
-                    n_done += 1
-                    say(f"[{n_done}/{len(todo)}]    {s.title} "
-                        f"({time.perf_counter() - start:.1f} s elapsed)")
+        if runner.workers > 1 and len(todo) > 1:
+            # compile both simulators side by side, one per worker, first
+            kernels = ["ideal"] + (["digital"] if any(s.name == "bench" for s in todo)
+                                   else [])
+            warm = runner.map(_warm_up, kernels, stage="simulators")
+            say(f"simulators ready ({max(warm):.1f} s)")
+        tasks = [(s.name, params, quick, out_path, keys[s.name]) for s in todo]
+        for i, _ in runner.completed(_section_task, tasks, stage="sections",
+                                     parts=[s.name for s in todo]):
+            n_done += 1
+            say(f"[{n_done}/{len(todo)}]    {todo[i].title} "
+                f"({time.perf_counter() - start:.1f} s elapsed)")
     for s in todo:
         staged = folder.staged_output(s.name, keys[s.name])
         if staged is None:  # pragma: no cover - a section just staged is intact
