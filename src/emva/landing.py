@@ -21,7 +21,6 @@ from typing import Literal
 
 import numpy as np
 
-from . import _landing_law as LL
 from .errors import ParameterError
 from .magnet import ForceLaw
 from .params import Params
@@ -84,6 +83,8 @@ class LandingLaw:
         largest current the catching coil is driven to; ``delay``: the
         estimate's lag to compensate (s).
         """
+        from . import _landing_law as LL  # compiled on first use, not on import
+
         L = np.zeros(LL.L_SIZE)
         sigma = 1.0 if stop == "open" else -1.0
         x_stop = params["plant.x_max"] if stop == "open" else params["plant.x_min"]
@@ -235,6 +236,8 @@ def reach_binding(landing_params: np.ndarray, force_table: np.ndarray, x: float,
     prediction is that of the bench law, with the current at the limit at
     once and the full force counted on.
     """
+    from . import _landing_law as LL  # compiled on first use, not on import
+
     L = landing_params.copy()
     L[LL.L_ALPHA] = 1.0
     L[LL.L_IMAX] = i_limit
