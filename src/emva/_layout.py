@@ -17,6 +17,7 @@ T_SIZE = 5
 # strategy hook: the open-loop square wave of LAW_RESONANCE (emva._strategy_laws)
 C_WAVE_F, C_WAVE_FREQ, C_WAVE_DUTY, C_WAVE_PHASE = range(10, 14)
 C_CORE_SIZE = 14
+CATCH_FEEDFORWARD, CATCH_SOFT = 1.0, 2.0  # values of C[C_CATCH] (0: no catch)
 LAW_NONE, LAW_PAPER, LAW_ENERGY, LAW_RESONANCE = 0, 1, 2, 3
 # the current-limit bound of emva.strategies runs on the energy law's code
 LAW_CODES = {"none": LAW_NONE, "paper": LAW_PAPER, "energy": LAW_ENERGY,

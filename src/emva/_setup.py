@@ -97,7 +97,7 @@ def pack_control(params: Params, control: KeyOnLaw, *, eps: float, stop: str,
     for name, value in getattr(control, "kernel_slots", dict)().items():
         c[getattr(core, "C_" + name)] = value
     if catch is not None:
-        c[core.C_CATCH] = 1.0
+        c[core.C_CATCH] = core.CATCH_FEEDFORWARD
         c[core.C_CATCH_DIR] = 1.0 if catch.stop == "open" else -1.0
     return c
 

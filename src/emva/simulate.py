@@ -14,7 +14,7 @@ import csv
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -26,10 +26,16 @@ from .magnet import ForceLaw, GapCurve, force_law_from_params
 from .params import Params
 from .target import TargetRegion
 
+if TYPE_CHECKING:  # the landing law's module loads the compiler
+    from .landing import LandingLaw
+
 __all__ = ["EventLog", "SimulationOptions", "StateSample", "Trajectory", "simulate", "Plant"]
 
 #: the first entry into the target region (a state sample)
 TargetEntry = StateSample
+
+#: distance to the stop within which the ideal loop's soft landing holds at rest (m)
+IDEAL_CONTACT = 10e-6
 
 
 @dataclass(frozen=True)
@@ -190,6 +196,7 @@ def simulate(
     catch: Catch | None = None,
     options: SimulationOptions | None = None,
     plant: Plant | None = None,
+    landing: LandingLaw | None = None,
 ) -> Trajectory:
     """Simulate the closed loop from ``(x_init, v_init)`` to ``t_end``.
 
@@ -197,7 +204,9 @@ def simulate(
     pass :data:`emva.control.OPEN_LOOP` for the free valve. ``t_eval`` is an
     array of sample times or a number of uniform samples; events are always
     logged. With ``target`` the first entry is located as an event; with
-    ``catch`` the catch starts there (see :class:`~emva.control.Catch`).
+    ``catch`` the catch starts there (see :class:`~emva.control.Catch`);
+    with ``landing`` too, the catch is that soft-landing law instead of the
+    feed-forward current.
     """
     from . import _kernel as K  # compiled or loaded from the cache on the first run
 
@@ -214,8 +223,14 @@ def simulate(
     C = _setup.pack_control(params, control, eps=control.eps, stop=target_stop, catch=catch,
                             size=K.C_SIZE)
     C[K.C_SATURATE] = 1.0 if control.saturate else 0.0
+    soft = catch is not None and landing is not None
+    if soft:
+        C[L.C_CATCH] = L.CATCH_SOFT
     T = _setup.pack_target(target, stop_at_target)
     catch_curve = (plant.gap_curve(catch.current).data if catch is not None else plant.bound)
+    if soft:  # the kernel reads the landing law's parameters in place of the curve
+        catch_curve = landing.pack(params, catch.stop, np.zeros(1), params["magnet.Imax"],
+                                   contact_distance=landing.contact_distance or IDEAL_CONTACT)
     out = np.zeros((t_out.size, K.OUT_SIZE))
     # The event buffer is sized for the expected count (a few per half
     # period); a run that fills it is redone once with the full allowance.

@@ -51,6 +51,15 @@ the ideal plant (:mod:`emva._kernel`). The public wrapper is
    block a negative current).
 9. The run ends with a status (the core's); the whole state is written back
    to ``X`` and ``W`` so a later call continues it.
+10. Energy: two quadrature states ride along, ``y[4] = int p_supply dt``
+    with ``p_supply = V (m_u i_u + m_l i_l)`` (the reverse mode returns
+    energy to the supply) and ``y[5] = int R (i_u^2 + i_l^2) dt`` (copper
+    loss); with the ideal actuator both are the copper loss. They are
+    integrated by the same stages but left out of the step-size control, so
+    the trajectory is the same with or without them.
+11. Soft landing (``C[C_CATCH] = CATCH_SOFT``): the catch phase runs the law of
+    :mod:`emva._landing_law` once per sample with its parameters ``LP``; its
+    mode lives in ``X[X_LMODE]``.
 """
 
 import math
@@ -60,8 +69,9 @@ import numpy as np
 
 from .. import _core as core
 from .. import _layout as L
-from .._curve import curve_eval
+from .._force import current_for, force_ig
 from .._kernel import friction_moving
+from .._landing_law import MODE_APPROACH, bench_step
 from .._strategy_laws import square_wave
 
 # -- slots of this plant (the core's first: emva._core, rule 1) ------------------------
@@ -80,120 +90,30 @@ C_SIZE = L.C_CORE_SIZE + 4
 
 # state carried between calls
 (X_T, X_X, X_V, X_IU, X_IL, X_Z, X_S, X_ONSTOP, X_MU, X_ML, X_IREF_U, X_IREF_L, X_PHASE,
- X_K, X_T0, X_KICK_T0, X_ENTERED, X_H, X_UREQ, X_XHAT, X_VHAT) = range(21)
-X_SIZE = 21
+ X_K, X_T0, X_KICK_T0, X_ENTERED, X_H, X_UREQ, X_XHAT, X_VHAT, X_ESUP, X_ECU,
+ X_LMODE) = range(24)
+X_SIZE = 24
 
 # info beyond the core's
 (I_NREC, I_NSWITCH, I_TDET, I_XDET, I_VDET, I_IU_MAX, I_IL_MAX, I_TSEAT, I_VSEAT, I_THELD,
- I_NSAMPLES) = range(L.I_CORE_SIZE, L.I_CORE_SIZE + 11)
-I_SIZE = L.I_CORE_SIZE + 11
+ I_NSAMPLES, I_ESUP_DET, I_ECU_DET, I_ESUP_HELD, I_ECU_HELD, I_I_PEAK,
+ I_P_PEAK) = range(L.I_CORE_SIZE, L.I_CORE_SIZE + 17)
+I_SIZE = L.I_CORE_SIZE + 17
 
 # sample record columns
-R_T, R_XHAT, R_VHAT, R_UREQ, R_IREF_U, R_IREF_L = range(6)
-R_SIZE = 6
+R_T, R_XHAT, R_VHAT, R_UREQ, R_IREF_U, R_IREF_L, R_LMODE = range(7)
+R_SIZE = 7
 
-# sample columns: the state (x, v, i_u, i_l), then the net force
-OUT_IU, OUT_IL, OUT_U = 2, 3, 4
-OUT_SIZE = 5
-N_Y = 4  # state components
+# sample columns: the state (x, v, i_u, i_l), then the net force, the cumulative supply
+# energy and the supply power
+OUT_IU, OUT_IL, OUT_U, OUT_ESUP, OUT_PSUP = 2, 3, 4, 5, 6
+OUT_SIZE = 7
+N_Y = 6  # state components: x, v, i_u, i_l, then the energy quadratures (rule 10)
+N_STATE = 4  # the components in the step-size control and the state sample columns
 
 # local event slots (turning point before impact: core rule 4)
 _EV_TURN, _EV_IMPACT, _EV_TARGET, _EV_SLIP, _EV_HYST_U, _EV_HYST_L = range(6)
 _N_EV = 6
-
-FORCE_CLOSED_FORM = 0.0
-FORCE_BICUBIC = 2.0
-
-# -- magnet force of one coil F(i, g) --------------------------------------------
-@nb.njit(cache=True)
-def _bicubic(M, i, g):
-    """Bicubic Hermite patch on a uniform (i, g) grid; see ForceTable."""
-    di = M[2]
-    ni = int(M[3])
-    dg = M[5]
-    ng = int(M[6])
-    si = (i - M[1]) / di
-    p = int(math.floor(si))
-    if p < 0:
-        p = 0
-    elif p > ni - 1:
-        p = ni - 1
-    s = si - p
-    sg = (g - M[4]) / dg
-    q = int(math.floor(sg))
-    if q < 0:
-        q = 0
-    elif q > ng - 1:
-        q = ng - 1
-    t = sg - q
-    ws0 = (2.0 * s - 3.0) * s * s + 1.0
-    ws1 = (3.0 - 2.0 * s) * s * s
-    ds0 = ((s - 2.0) * s + 1.0) * s
-    ds1 = (s - 1.0) * s * s
-    wt0 = (2.0 * t - 3.0) * t * t + 1.0
-    wt1 = (3.0 - 2.0 * t) * t * t
-    dt0 = ((t - 2.0) * t + 1.0) * t
-    dt1 = (t - 1.0) * t * t
-    total = 0.0
-    for a in range(2):
-        wa = ws0 if a == 0 else ws1
-        da = ds0 if a == 0 else ds1
-        for b in range(2):
-            wb = wt0 if b == 0 else wt1
-            db = dt0 if b == 0 else dt1
-            base = 7 + 4 * ((p + a) * (ng + 1) + q + b)
-            total += (M[base] * wa * wb + M[base + 1] * da * wb + M[base + 2] * wa * db
-                      + M[base + 3] * da * db)
-    return total if total > 0.0 else 0.0
-
-
-@nb.njit(cache=True, inline="always")
-def force_ig(M, i, g):
-    """Force of one magnet with current ``i`` at gap ``g``."""
-    if M[0] == FORCE_CLOSED_FORM:
-        return i * i * curve_eval(M, g)  # M is the unit-current GapCurve
-    return _bicubic(M, i, g)
-
-
-@nb.njit(cache=True)
-def current_for(M, f, g):
-    """Current giving force ``f`` at gap ``g`` (force-to-current inversion)."""
-    if f <= 0.0:
-        return 0.0
-    if M[0] == FORCE_CLOSED_FORM:
-        return math.sqrt(f / curve_eval(M, g))
-    i_top = M[1] + M[2] * M[3]
-    top = _bicubic(M, i_top, g)
-    if f >= top:  # beyond the table: extrapolate with F ~ i^2
-        return i_top * math.sqrt(f / top) if top > 0.0 else 1e6
-    lo = M[1]
-    flo = _bicubic(M, lo, g) - f
-    if flo >= 0.0:
-        return lo
-    hi = i_top
-    fhi = top - f
-    keep = 0
-    for _it in range(100):
-        if hi - lo <= 1e-13 * i_top:
-            break
-        c = hi - fhi * (hi - lo) / (fhi - flo)
-        if not (lo < c < hi):
-            c = 0.5 * (lo + hi)
-        fc = _bicubic(M, c, g) - f
-        if fc < 0.0:
-            lo = c
-            flo = fc
-            if keep == -1:
-                fhi *= 0.5
-            keep = -1
-        else:
-            hi = c
-            fhi = fc
-            if keep == 1:
-                flo *= 0.5
-            keep = 1
-    return 0.5 * (lo + hi)
-
 
 @nb.njit(cache=True, inline="always")
 def net_force(P, M, x, iu, il):
@@ -283,6 +203,23 @@ def rhs(P, M, E, y, s, mu, ml, out):
     else:
         out[2] = 0.0
         out[3] = 0.0
+    copper = E[E_R] * (y[2] * y[2] + y[3] * y[3])
+    out[4] = supply_power(E, mu, ml, y[2], y[3]) if E[E_ACT] == ACT_COIL else copper
+    out[5] = copper
+
+
+@nb.njit(cache=True, inline="always")
+def supply_power(E, mu, ml, iu, il):
+    """Power drawn from the supply (negative while a reverse mode returns energy)."""
+    return E[E_V] * (mu * iu + ml * il)
+
+
+@nb.njit(cache=True, inline="always")
+def drawn_power(E, mu, ml, iu, il):
+    """Supply power with the coil actuator, the copper loss with the ideal one (rule 10)."""
+    if E[E_ACT] == ACT_COIL:
+        return supply_power(E, mu, ml, iu, il)
+    return E[E_R] * (iu * iu + il * il)
 
 
 @nb.njit(cache=True, inline="always")
@@ -412,18 +349,34 @@ def law_force(P, C, t, xhat, vhat):
 
 
 @nb.njit(cache=True)
-def _fill_outputs(P, M, y, h, q, t, t_hi, t_out, out, i_out):
+def _fill_outputs(P, M, E, mu, ml, y, h, q, t, t_hi, t_out, out, i_out):
     """Samples of the step [t, t + h] up to t_hi (h = 0: the state held); returns the next row."""
     i0 = i_out
-    i_out = core.fill_samples(t_out, out, i_out, t, t_hi, h, y, q, N_Y)
+    i_out = core.fill_samples(t_out, out, i_out, t, t_hi, h, y, q, N_STATE)
     for i in range(i0, i_out):
         out[i, OUT_U] = net_force(P, M, out[i, L.OUT_X], out[i, OUT_IU], out[i, OUT_IL])
+        out[i, OUT_ESUP] = (core.dense_eval(y[4], h, q, 4, (t_out[i] - t) / h) if h > 0.0
+                            else y[4])
+        out[i, OUT_PSUP] = drawn_power(E, mu, ml, out[i, OUT_IU], out[i, OUT_IL])
     return i_out
+
+
+@nb.njit(cache=True, inline="always")
+def _peaks(E, mu, ml, y, i_peak, p_peak):
+    """Running peaks of the coil current and of the supply power (rule 10)."""
+    if y[2] > i_peak:
+        i_peak = y[2]
+    if y[3] > i_peak:
+        i_peak = y[3]
+    pw = drawn_power(E, mu, ml, y[2], y[3])
+    if pw > p_peak:
+        p_peak = pw
+    return i_peak, p_peak
 
 
 # -- the kernel ---------------------------------------------------------------------------
 @nb.njit(cache=True)
-def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, rec,
+def digital_kernel(P, M, E, S, C, LP, T, O, B, A, X, W, noise, t_end, t_out, out, rec,
                    ev_t, ev_kind, ev_x, ev_v, info):
     rtol = O[L.O_RTOL]
     h_max = O[L.O_HMAX]
@@ -440,7 +393,7 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
     x_max = P[L.P_XMAX]
     atol = np.array([O[L.O_ATOL_X], O[L.O_ATOL_V], O[L.O_ATOL_I], O[L.O_ATOL_I]])
 
-    y = np.array([X[X_X], X[X_V], X[X_IU], X[X_IL]])
+    y = np.array([X[X_X], X[X_V], X[X_IU], X[X_IL], X[X_ESUP], X[X_ECU]])
     t = X[X_T]
     z = X[X_Z]
     s = int(X[X_S])
@@ -459,13 +412,14 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
     u_req = X[X_UREQ]
     xhat = X[X_XHAT]
     vhat = X[X_VHAT]
+    lmode = int(X[X_LMODE])
     kick_end = C[L.C_KICK_T] * C[L.C_KICK_N]
 
-    ks = np.zeros((7, 4))
-    q = np.zeros((4, 4))
-    ytmp = np.zeros(4)
-    ynew = np.zeros(4)
-    yev = np.zeros(4)
+    ks = np.zeros((7, N_Y))
+    q = np.zeros((N_Y, 4))
+    ytmp = np.zeros(N_Y)
+    ynew = np.zeros(N_Y)
+    yev = np.zeros(N_Y)
     active = np.zeros(_N_EV, dtype=np.bool_)
 
     n_ev = 0
@@ -477,6 +431,8 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
     n_rec = 0
     iu_max = info[I_IU_MAX]
     il_max = info[I_IL_MAX]
+    i_peak = info[I_I_PEAK]
+    p_peak = info[I_P_PEAK]
     status = L.ST_RUNNING
     t_marginal = -np.inf
     n_ev = core.log_event(ev_t, ev_kind, ev_x, ev_v, n_ev, t, L.EV_START, y[0], y[1])
@@ -501,6 +457,9 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
                     info[I_TDET] = t
                     info[I_XDET] = xhat
                     info[I_VDET] = vhat
+                    info[I_ESUP_DET] = y[4]
+                    info[I_ECU_DET] = y[5]
+                    lmode = MODE_APPROACH
                     n_ev = core.log_event(ev_t, ev_kind, ev_x, ev_v, n_ev, t, L.EV_CATCH_START,
                                           y[0], y[1])
             xg = xhat
@@ -508,7 +467,7 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
                 xg = x_min
             elif xg > x_max:
                 xg = x_max
-            if phase == L.PH_CATCH:
+            if phase == L.PH_CATCH and C[L.C_CATCH] != L.CATCH_SOFT:
                 u_req = 0.0
                 ic = C[C_CATCH_I] if C[C_CATCH_I] < E[E_IREF_MAX] else E[E_IREF_MAX]
                 if C[L.C_CATCH_DIR] > 0.0:
@@ -522,6 +481,12 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
                     u_req = C[L.C_KICK_DIR] * C[L.C_KICK_F]
                     if t - kick_t0 >= C[L.C_KICK_T] - 1e-15:
                         u_req = -u_req
+                elif phase == L.PH_CATCH:  # soft landing (rule 11)
+                    s_hat = 1 if vhat > 0.0 else (-1 if vhat < 0.0 else 0)
+                    lmode, u_req = bench_step(
+                        LP, M, lmode, xhat, vhat, y[3] if C[L.C_CATCH_DIR] > 0.0 else y[2],
+                        net_force(P, M, xg, y[2], y[3]), law_force(P, C, xhat, vhat),
+                        friction_moving(P, s_hat, vhat))
                 else:
                     u_req = law_force(P, C, t, xhat, vhat)
                 iref_u = 0.0
@@ -537,6 +502,7 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
                 rec[n_rec, R_UREQ] = u_req
                 rec[n_rec, R_IREF_U] = iref_u
                 rec[n_rec, R_IREF_L] = iref_l
+                rec[n_rec, R_LMODE] = lmode if phase == L.PH_CATCH else -1
                 n_rec += 1
             if coil:
                 mu = hyst_mode(mu, y[2], iref_u, hb, hb2)
@@ -576,7 +542,7 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
         quiet = s == 0 and (not coil or (y[2] == 0.0 and y[3] == 0.0 and iref_u == 0.0
                                          and iref_l == 0.0))
         if quiet:
-            i_out = _fill_outputs(P, M, y, 0.0, q, t, t_next, t_out, out, i_out)
+            i_out = _fill_outputs(P, M, E, mu, ml, y, 0.0, q, t, t_next, t_out, out, i_out)
             z = sensor_hold(z, y[0], t_next - t, wc)
             t = t_next
             continue
@@ -592,7 +558,7 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
         n_rhs += 7
         # the norm over the integrated components (the ideal actuator's currents are
         # set at the samples, not integrated)
-        n_int = N_Y if coil else 2
+        n_int = N_STATE if coil else 2
         sq = 0.0
         for c in range(n_int):
             sq += core.dp_err_sq(h, y[c], ynew[c], ks[0, c], ks[2, c], ks[3, c], ks[4, c], ks[5, c],
@@ -679,12 +645,13 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
 
         if best < 0:
             t_new = t_next if last else t + h
-            i_out = _fill_outputs(P, M, y, h, q, t, t_new, t_out, out, i_out)
+            i_out = _fill_outputs(P, M, E, mu, ml, y, h, q, t, t_new, t_out, out, i_out)
             z = sensor_lag(z, y[0], h, q, h, wc)
             t = t_new
             for c in range(N_Y):
                 y[c] = ynew[c]
             h = h_next
+            i_peak, p_peak = _peaks(E, mu, ml, y, i_peak, p_peak)
             if phase != L.PH_CATCH:
                 if y[2] > iu_max:
                     iu_max = y[2]
@@ -708,12 +675,13 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
             for c in range(N_Y):
                 yev[c] = y[c]
         t_ev = t + h_ev
-        i_out = _fill_outputs(P, M, y, h, q, t, t_ev, t_out, out, i_out)
+        i_out = _fill_outputs(P, M, E, mu, ml, y, h, q, t, t_ev, t_out, out, i_out)
         if h_ev > 0.0:
             z = sensor_lag(z, y[0], h, q, h_ev, wc)
         t = t_ev
         for c in range(N_Y):
             y[c] = yev[c]
+        i_peak, p_peak = _peaks(E, mu, ml, y, i_peak, p_peak)
         h = max(h_next, 1e-9) if h_ev > 0.0 else h
         if phase != L.PH_CATCH:
             if y[2] > iu_max:
@@ -761,7 +729,8 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
                     s = 0
                     on_stop = stop
                     if dt_z > 0.0:
-                        i_out = _fill_outputs(P, M, y, 0.0, q, t, t + dt_z, t_out, out, i_out)
+                        i_out = _fill_outputs(P, M, E, mu, ml, y, 0.0, q, t, t + dt_z, t_out,
+                                              out, i_out)
                         z = sensor_hold(z, y[0], dt_z, wc)
                         if coil:
                             y[2] = coil_relax(E, mu, y[2], y[0], dt_z)
@@ -772,6 +741,8 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
                     if phase == L.PH_CATCH and stop == C[L.C_CATCH_DIR]:
                         if math.isnan(info[I_THELD]):
                             info[I_THELD] = t
+                            info[I_ESUP_HELD] = y[4]
+                            info[I_ECU_HELD] = y[5]
                         if stop_when_held:
                             status = L.ST_HELD
                 else:
@@ -828,10 +799,15 @@ def digital_kernel(P, M, E, S, C, T, O, B, A, X, W, noise, t_end, t_out, out, re
     X[X_UREQ] = u_req
     X[X_XHAT] = xhat
     X[X_VHAT] = vhat
+    X[X_ESUP] = y[4]
+    X[X_ECU] = y[5]
+    X[X_LMODE] = lmode
     core.write_info(info, n_ev, n_steps, n_rej, n_rhs, i_out, t, y[0], y[1])
     info[I_NREC] = n_rec
     info[I_NSWITCH] = n_switch
     info[I_IU_MAX] = iu_max
     info[I_IL_MAX] = il_max
+    info[I_I_PEAK] = i_peak
+    info[I_P_PEAK] = p_peak
     info[I_NSAMPLES] = k - k_first
     return status
