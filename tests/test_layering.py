@@ -110,6 +110,12 @@ def imports(module: str, source: str, is_package: bool = False):
 
     def visit(node, func):
         for child in ast.iter_child_nodes(node):
+            if (isinstance(child, ast.If) and isinstance(child.test, ast.Name)
+                    and child.test.id == "TYPE_CHECKING"):
+                # names for annotations only: no dependency at run time (an
+                # object of a higher layer passed in, as import-linter counts it)
+                visit(ast.Module(body=child.orelse, type_ignores=[]), func)
+                continue
             f = child.name if isinstance(child, ast.FunctionDef | ast.AsyncFunctionDef) else func
             if isinstance(child, ast.ImportFrom):
                 for target in _resolve(child, module, is_package):

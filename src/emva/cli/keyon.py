@@ -18,7 +18,7 @@ from ._common import (
     runner_from_args,
     with_timings,
 )
-from ._types import AtMost
+from ._types import AtMost, Count
 
 
 def register(sub) -> None:
@@ -41,11 +41,13 @@ def register(sub) -> None:
                    "the soft-landing controller or the paper's feed-forward current "
                    "(docs/landing.md); adds the landing and energy results, and --plot draws "
                    "the last millimetre")
-    p.add_argument("--montecarlo", type=int, metavar="N", help="instead of one run: N seeded "
+    p.add_argument("--montecarlo", type=Count(1, 100_000, "samples"), metavar="N",
+                   help="instead of one run: N seeded "
                    "landings over drawn valves (friction +-20 %%, springs and mass +-5 %%, coil "
                    "resistance +-10 %%, supply 10-14 V) on the ideal loop, or on the bench with "
                    "--digital; the probability of a soft landing with its 95 %% band")
-    p.add_argument("--seed", type=int, default=0, help="seed of the --montecarlo draws")
+    p.add_argument("--seed", type=Count(0, 2**32 - 1, "a seed"), default=0,
+                   help="seed of the --montecarlo draws")
     p.add_argument("--digital", action="store_true", help="also run each gain through the "
                    "digital bench ([sensor], [coil]: sampled loop, sensor, estimator, dead "
                    "zone, hysteresis coils; docs/digital.md) and show both in one table")
@@ -149,8 +151,6 @@ def _print_landing(results, chains, digital: bool) -> None:
 def _run_montecarlo(args, params) -> int:
     from ..landing_robustness import landing_monte_carlo
 
-    if args.montecarlo < 1:
-        raise EmvaInputError(f"--montecarlo {args.montecarlo}: expected at least 1 sample")
     if args.K is not None and len(args.K) > 1:
         raise EmvaInputError("--montecarlo takes one gain: give a single --K")
     with runner_from_args(args) as runner:

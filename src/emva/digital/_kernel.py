@@ -485,7 +485,7 @@ def digital_kernel(P, M, E, S, C, LP, T, O, B, A, X, W, noise, t_end, t_out, out
                     s_hat = 1 if vhat > 0.0 else (-1 if vhat < 0.0 else 0)
                     lmode, u_req = bench_step(
                         LP, M, lmode, xhat, vhat, y[3] if C[L.C_CATCH_DIR] > 0.0 else y[2],
-                        net_force(P, M, xg, y[2], y[3]), law_force(P, C, xhat, vhat),
+                        net_force(P, M, xg, y[2], y[3]), law_force(P, C, t, xhat, vhat),
                         friction_moving(P, s_hat, vhat))
                 else:
                     u_req = law_force(P, C, t, xhat, vhat)
