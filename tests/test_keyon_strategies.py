@@ -172,6 +172,21 @@ def test_supply_energy_of_constant_currents_is_r_i2_t(preset):
     assert e == pytest.approx(preset["coil.R"] * 25.0 * 0.01)
 
 
+def test_bench_energy_is_the_supply_energy_above_its_copper_loss(preset):
+    """On the bench the supply also pays the stored magnetic energy and the
+    magnets' mechanical work (friction, the valve's energy at the entry): more
+    than the copper loss of the same run's currents, but of its order."""
+    s = default_strategies(preset)[0]
+    run = run_strategy(preset, s, bench=True)
+    region = emva.TargetRegion.from_params(preset)
+    traj = emva.simulate_digital(preset, s.law, t_end=1.05 * preset["target.t_max"],
+                                 t_eval=8001, target=region, stop_at_target=True)
+    assert traj.entry.t == run.t_k  # the same run
+    copper = keyon_supply_energy(preset, SimpleNamespace(
+        t=traj.t, i_upper=traj.i_upper, i_lower=traj.i_lower), run.t_k)
+    assert copper < run.energy < 2.0 * copper
+
+
 def test_ideal_energy_matches_the_inverted_currents(preset):
     """The paper's law at K: during the key-on the force is K (kick-off aside), so
     the copper loss is R i(K, x)^2 integrated; the sampled estimate converges."""
