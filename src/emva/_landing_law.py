@@ -18,40 +18,47 @@ The contract, in numbered rules:
    margin)`` times the spring force there (static friction is not counted
    on: it can act either way). The tracking law of rule 3 also holds at rest
    within ``d_contact`` of the stop.
-5. The virtual bench (:func:`bench_step`, once per sample) adds three modes:
-   ``APPROACH`` (the key-on law keeps pumping, the landing waits),
-   ``TRACK`` (rule 3) and ``HOLD`` (rule 4). Every sample predicts the
-   arrival speed ``w_arr`` under full effort: the full supply on the
-   catching coil from its present current through its ``L(g)`` and ``R``,
-   the force derated by ``alpha`` (:func:`predict_arrival`). The current
-   rise time is inside that prediction. ``APPROACH -> TRACK`` when the
-   armature moves towards the stop with ``0 <= w_arr <= v_engage``; in
-   ``TRACK`` the request is the tracking force (never negative: the far
-   coil does not brake); ``TRACK -> BOOST`` (full effort) whenever ``w_arr
-   <= v_engage``, back when ``w_arr >= 2 v_engage``: the reserve that lets
-   the coil catch up is spent, and the landing rides the full-effort
-   boundary until it meets the reference, whatever the current lag.
-   ``TRACK/BOOST -> HOLD``
-   when the measured distance is within ``d_contact``; back to
-   ``APPROACH`` when the armature moves away from the stop; ``HOLD -> TRACK``
-   if it is knocked off by more than ``4 d_contact``.
-6. The estimator's delay ``tau`` is compensated before the law: the state
-   is predicted ``tau`` ahead with the model acceleration of the last
-   request, ``x + v tau``, ``v + a tau``.
+5. The virtual bench (:func:`bench_step`, once per sample) plans instead of
+   tracking: its coil cannot follow a force request (the current rises at
+   ``(V - R i - i L_c w / (g + L_g0)^2) / L(g)``, a few amperes per
+   millisecond near the stop), so every sample it chooses the catching
+   coil's current reference ``i_p`` for the rest of the approach by
+   shooting: :func:`predict_contact` integrates the armature together with
+   the coil driven to ``i_p`` from its measured current (rising from the
+   supply, falling through the reverse voltage, held while the supply can)
+   and returns the contact speed; a bisection finds the least ``i_p`` that
+   arrives at ``v_c`` (:func:`plan_current`). Modes: ``APPROACH`` (the
+   key-on law keeps pumping while the stop is out of reach even at the
+   current limit, or while the armature moves away), ``PLAN`` (the planned
+   reference, renewed every sample: the plan is the feedback) and ``HOLD``
+   (within ``d_contact`` of the stop), with ``PREHOLD`` (the holding
+   current before contact) between them. ``PLAN -> APPROACH`` when the
+   armature turns back before the stop; ``HOLD -> PLAN`` if it is knocked
+   off by more than ``4 d_contact``.
+6. Delays are compensated before the law. The velocity estimate lags by
+   ``tau`` (the estimator's delay plus the lead below) and is moved ahead
+   with the model acceleration of the measured currents, ``v + a tau``; the
+   reading lags only by the sensor and the zero-order hold (``lead``: the
+   sensor's time constant and half a sample), ``x + v lead``.
 """
 
-import numba as nb
+import math
 
-from ._force import force_ig
+import numba as nb
+import numpy as np
+
+from ._force import current_for, force_ig
 
 # -- parameter array ---------------------------------------------------------------
 (L_M, L_K, L_X0, L_XSTOP, L_DIR, L_GSTOP, L_VC, L_LAM, L_KAPPA, L_FHOLD, L_TAU, L_DCONTACT,
  L_VENGAGE, L_ALPHA, L_FC, L_B, L_R, L_V, L_LS, L_LC, L_LG, L_IMAX, L_DT_PRED,
- L_T_PRED) = range(24)
-L_SIZE = 24
+ L_T_PRED, L_LEAD, L_IHOLD, L_VSWITCH, L_IAPP, L_FAPP, L_IBAL, L_TS, L_VPLAN, L_FS, L_VS,
+ L_DELTA) = range(35)
+L_SIZE = 35
 
-MODE_APPROACH, MODE_TRACK, MODE_HOLD, MODE_BOOST = 0, 1, 2, 3
+MODE_APPROACH, MODE_PLAN, MODE_HOLD, MODE_PREHOLD = 0, 1, 2, 3
 RISE, HELD, INSTANT = 0, 1, 2  # current during a prediction
+N_SWITCH = 12  # switch times a plan tries
 FULL = 1e6  # a force request no coil meets: the caller's clip makes it full current
 
 
@@ -93,7 +100,7 @@ def predict_arrival(L, M, d, w, i, current):
     motional voltage of the closing gap, up to ``L_IMAX``; ``HELD`` keeps it
     at ``i``; ``INSTANT`` puts it at ``L_IMAX`` at once. The force is
     derated by ``alpha``; spring, Coulomb and
-    viscous friction oppose. Explicit Euler at ``L_DT_PRED`` over at most
+    viscous friction (with the Stribeck rise at low speed) oppose. Explicit Euler at ``L_DT_PRED`` over at most
     ``L_T_PRED`` seconds (a screening prediction, not the simulation).
     """
     if w <= 0.0:
@@ -126,45 +133,210 @@ def predict_arrival(L, M, d, w, i, current):
     return -1.0
 
 
+@nb.njit(cache=True, inline="always")
+def stribeck(L, w):
+    """Model friction magnitude at speed ``w`` (Coulomb, Stribeck rise, viscous)."""
+    aw = abs(w)
+    return (L[L_FC] + (L[L_FS] - L[L_FC]) * math.exp(-(aw / L[L_VS]) ** L[L_DELTA])
+            + L[L_B] * aw)
+
+
+@nb.njit(cache=True)
+def track_current(L, M, d, w):
+    """Rule 5: the current that coasts the armature in at ``v_plan``.
+
+    The force cancels the spring and the friction and makes the speed error
+    decay at ``kappa``; below the stop's gap it is the balance current, which
+    falls as the gap closes (the coil lowers a current quickly).
+    """
+    s0 = L[L_DIR] * (L[L_XSTOP] - L[L_X0])
+    f = L[L_K] * (s0 - d) + stribeck(L, w) + L[L_M] * L[L_KAPPA] * (L[L_VPLAN] - w)
+    i = current_for(M, f, L[L_GSTOP] + d)
+    return i if i < L[L_IMAX] else L[L_IMAX]
+
+
+@nb.njit(cache=True)
+def flight(L, M, d, w, i, i_ref, t_switch):
+    """One predicted approach: ``(speed at the stop or -1 if it turns back, duration, current)``.
+
+    From distance ``d``, speed ``w`` (towards the stop; negative: moving away,
+    the flight counts once it turns) and coil current ``i``, the catching coil
+    driven to ``i_ref`` and, from ``t_switch`` on, to ``i_app``: the current
+    rises under the full supply through ``L(g)`` less the motional voltage
+    of the closing gap, falls through the reverse supply, and once at its
+    reference stays there while the supply can hold it. Spring, Coulomb and
+    viscous friction (with the Stribeck rise at low speed) oppose. Trapezoidal in the position at ``L_DT_PRED``
+    over at most ``L_T_PRED`` seconds (a planning prediction, not the
+    simulation).
+    """
+    dt = L[L_DT_PRED]
+    n = int(L[L_T_PRED] / dt) + 1
+    s0 = L[L_DIR] * (L[L_XSTOP] - L[L_X0])  # spring stretch at the stop, towards it
+    t = 0.0
+    approaching = w > 0.0  # moving away first (a bounce): the flight may still come back
+    for _ in range(n):
+        target = track_current(L, M, d, w) if t >= t_switch else i_ref
+        g = L[L_GSTOP] + d
+        gl = g + L[L_LG]
+        ind = L[L_LS] + L[L_LC] / gl
+        emf = i * L[L_LC] * w / (gl * gl)
+        if i < target:
+            di = (L[L_V] - L[L_R] * i - emf) / ind
+        elif i > target:
+            di = (-L[L_V] - L[L_R] * i - emf) / ind
+        else:
+            di = (L[L_V] - L[L_R] * i - emf) / ind
+            if di > 0.0:
+                di = 0.0
+        # Stribeck friction: a slow approach can stall short of the stop
+        fric = stribeck(L, w)
+        if w < 0.0:
+            fric = -fric
+        a = (force_ig(M, i, g) - L[L_K] * (s0 - d) - fric) / L[L_M]
+        i_new = i + dt * di
+        if (i < target < i_new) or (i > target > i_new):
+            i_new = target
+        i = i_new if i_new > 0.0 else 0.0
+        w_new = w + a * dt
+        d -= 0.5 * (w + w_new) * dt
+        w = w_new
+        t += dt
+        if d <= 0.0:
+            return (w if w > 0.0 else 0.0), t, i
+        if w > 0.0:
+            approaching = True
+        elif approaching:
+            return -1.0, t, i
+    return -1.0, t, i
+
+
+@nb.njit(cache=True)
+def predict_contact(L, M, d, w, i, i_ref):
+    """Contact speed (or -1: it turns back) with the coil driven to ``i_ref`` throughout."""
+    return flight(L, M, d, w, i, i_ref, np.inf)[0]
+
+
+@nb.njit(cache=True)
+def plan_level(L, M, d, w, i, t_switch):
+    """Rule 5: the least level in ``[0, L_IMAX]`` arriving at ``v_plan`` with the switch at ``t_switch``.
+
+    Returns ``(level, contact speed, duration, current at contact)`` of that
+    flight. If even the limit arrives slower, the aim is half of what the
+    limit gives (the limit itself if it does not reach the stop); 0 if the
+    armature arrives faster without the coil.
+    """
+    imax = L[L_IMAX]
+    vc = L[L_VPLAN]
+    v, t, ic = flight(L, M, d, w, i, imax, t_switch)
+    if v < 0.0:
+        return imax, v, t, ic
+    if v < vc:
+        vc = 0.5 * v
+    v0, t0, ic0 = flight(L, M, d, w, i, 0.0, t_switch)
+    if v0 >= vc:
+        return 0.0, v0, t0, ic0
+    lo = 0.0
+    hi = imax
+    while hi - lo > 1e-3 * imax:
+        mid = 0.5 * (lo + hi)
+        vm, tm, icm = flight(L, M, d, w, i, mid, t_switch)
+        if vm >= vc:
+            hi, v, t, ic = mid, vm, tm, icm
+        else:
+            lo = mid
+    return hi, v, t, ic
+
+
+@nb.njit(cache=True)
+def plan(L, M, d, w, i):
+    """Rule 5: the plan ``(level, t_switch)`` from distance ``d``, speed ``w``, current ``i``.
+
+    The coil is driven to ``level`` and, from ``t_switch`` on, to the
+    approach current ``i_app``. A plan is admissible when it reaches the
+    stop with at least the current ``i_bal`` that balances the springs there
+    (the armature is not pulled off after contact). The switch times tried
+    are ``N_SWITCH + 1`` points from now to the end of the flight without a
+    switch, and no switch at all; each gets its level (:func:`plan_level`),
+    and the admissible plan with the slowest contact wins (the latest on a
+    tie). None admissible: the plan with the most current at contact.
+    A fast approach can end with less current than a slow one (the motional
+    voltage), so the admissible switch times need not be an interval.
+    """
+    horizon = L[L_T_PRED]
+    level, v, t_free, ic = plan_level(L, M, d, w, i, horizon)
+    best_level, best_t, best_v = level, horizon, v
+    ok = ic >= L[L_IBAL] and v >= 0.0
+    fb_level, fb_t, fb_i = level, horizon, ic if v >= 0.0 else -1.0
+    for k in range(N_SWITCH, -1, -1):
+        ts = t_free * k / N_SWITCH
+        lv, vk, _, ick = plan_level(L, M, d, w, i, ts)
+        if vk < 0.0:
+            continue
+        if ick >= L[L_IBAL]:
+            if not ok or vk < best_v:
+                best_level, best_t, best_v = lv, ts, vk
+                ok = True
+        elif not ok and ick > fb_i:
+            fb_level, fb_t, fb_i = lv, ts, ick
+    if ok:
+        return best_level, best_t
+    return fb_level, fb_t
+
+
+@nb.njit(cache=True, inline="always")
+def current_request(L, M, i, d_meas):
+    """The signed force that the caller's inversion at the measured gap turns into ``i``."""
+    g = L[L_GSTOP] + (d_meas if d_meas > 0.0 else 0.0)
+    return L[L_DIR] * force_ig(M, i, g)
+
+
 @nb.njit(cache=True)
 def bench_step(L, M, mode, xhat, vhat, i_catch, u_now, u_pump, friction):
     """Rule 5: one sample of the bench law; returns ``(mode, u_request)``.
 
     ``xhat, vhat``: the controller's estimates; ``i_catch``: the catching
     coil's measured current; ``u_now``: the net force of the measured
-    currents (for the look-ahead of rule 6); ``u_pump``: what
-    the key-on law asks now; ``friction``: model friction at ``vhat``.
+    currents (for the look-ahead of rule 6); ``u_pump``: what the key-on law
+    asks now; ``friction``: model friction at ``vhat``. The planned current
+    is returned as the force it gives at the measured gap, which the
+    caller's inversion turns back into that current.
     """
     sigma = L[L_DIR]
     tau = L[L_TAU]
-    # rule 6: the estimate lags by tau; look ahead with the model acceleration
+    # rule 6: the velocity estimate lags by tau, the reading only by the lead
     a_prev = (u_now - L[L_K] * (xhat - L[L_X0]) - friction) / L[L_M]
-    x_c = xhat + vhat * tau
     v_c = vhat + a_prev * tau
+    x_c = xhat + v_c * L[L_LEAD]
     d_meas = sigma * (L[L_XSTOP] - xhat)
     d = sigma * (L[L_XSTOP] - x_c)
     w = sigma * v_c
     dc = L[L_DCONTACT]
+    d_p = d if d > 0.0 else 0.0
+    i_app = L[L_IAPP]
     if mode == MODE_HOLD:
         if d_meas > 4.0 * dc:
-            mode = MODE_TRACK
+            mode = MODE_PREHOLD
         else:
-            return mode, hold_force(L)
+            return mode, current_request(L, M, L[L_IHOLD], d_meas)
     if d_meas <= dc:
-        return MODE_HOLD, hold_force(L)
-    if mode != MODE_APPROACH and sigma * vhat < 0.0 and w < 0.0:
+        return MODE_HOLD, current_request(L, M, L[L_IHOLD], d_meas)
+    if mode == MODE_PREHOLD:
+        # kept until held: the current is on its way, and a bounce comes back under it
+        # (under the holding current if tracking is not enough); given up only when the
+        # armature moves away and neither brings it back
+        if sigma * vhat >= 0.0 or w >= 0.0 or flight(L, M, d_p, w, i_catch, 0.0, 0.0)[0] >= 0.0:
+            return mode, current_request(L, M, track_current(L, M, d_p, w), d_meas)
+        if flight(L, M, d_p, w, i_catch, L[L_IHOLD], np.inf)[0] >= 0.0:
+            return mode, current_request(L, M, L[L_IHOLD], d_meas)
         mode = MODE_APPROACH
-    d_p = d if d > 0.0 else 0.0
-    w_arr = predict_arrival(L, M, d_p, w, i_catch, RISE)
+    if mode == MODE_PLAN and sigma * vhat < 0.0 and w < 0.0:
+        mode = MODE_APPROACH  # turned back before the stop: pump again
     if mode == MODE_APPROACH:
-        if 0.0 <= w_arr <= L[L_VENGAGE]:
-            mode = MODE_TRACK
+        if w > 0.0 and predict_contact(L, M, d_p, w, i_catch, L[L_IMAX]) >= 0.0:
+            mode = MODE_PLAN
         else:
             return mode, u_pump
-    u = track_force(L, x_c, v_c, friction)
-    # the reserve is used up: full effort, or the coil could not catch up later; full
-    # effort lasts until the reserve is back twice over
-    if w_arr <= L[L_VENGAGE] or (mode == MODE_BOOST and w_arr < 2.0 * L[L_VENGAGE]):
-        return MODE_BOOST, sigma * FULL
-    return MODE_TRACK, u
-
+    i_p, t_switch = plan(L, M, d_p, w, i_catch)
+    if t_switch < L[L_TS]:  # the switch falls before the next sample
+        return MODE_PREHOLD, current_request(L, M, track_current(L, M, d_p, w), d_meas)
+    return MODE_PLAN, current_request(L, M, i_p, d_meas)

@@ -76,7 +76,8 @@ class LandingLaw:
         return math.log1p(self.slope * d / self.v_contact) / self.slope
 
     def pack(self, params: Params, stop: str, force_table: np.ndarray, i_limit: float, *,
-             delay: float = 0.0, contact_distance: float | None = None) -> np.ndarray:
+             delay: float = 0.0, lead: float = 0.0, sample_period: float = 0.0,
+             contact_distance: float | None = None) -> np.ndarray:
         """The compiled law's parameter array (layout of :mod:`emva._landing_law`).
 
         ``force_table``: ``F(i, g)`` as the kernels read it; ``i_limit``: the
@@ -84,6 +85,7 @@ class LandingLaw:
         estimate's lag to compensate (s).
         """
         from . import _landing_law as LL  # compiled on first use, not on import
+        from ._force import current_for
 
         L = np.zeros(LL.L_SIZE)
         sigma = 1.0 if stop == "open" else -1.0
@@ -93,7 +95,19 @@ class LandingLaw:
         L[LL.L_GSTOP] = params["plant.xM"] - x_stop if stop == "open" else x_stop
         L[LL.L_VC], L[LL.L_LAM], L[LL.L_KAPPA] = self.v_contact, self.slope, self.gain
         L[LL.L_FHOLD] = self.hold_force(params, stop)
+        L[LL.L_VSWITCH] = 0.05
+        L[LL.L_VPLAN] = float(__import__("os").environ.get("VPLAN", "0.04"))
+        L[LL.L_IHOLD] = current_for(force_table, L[LL.L_FHOLD], L[LL.L_GSTOP])
+        L[LL.L_FS], L[LL.L_VS] = params["friction.Fs"], params["friction.vs"]
+        L[LL.L_DELTA] = params["friction.delta"]
+        L[LL.L_FAPP] = (params["plant.k"] * abs(x_stop - params.x0)
+                        + 1.2 * params["friction.Fs"])
+        L[LL.L_IAPP] = current_for(force_table, L[LL.L_FAPP], L[LL.L_GSTOP])
+        L[LL.L_IBAL] = current_for(force_table, params["plant.k"] * abs(x_stop - params.x0),
+                                   L[LL.L_GSTOP])
+        L[LL.L_TS] = sample_period
         L[LL.L_TAU] = delay if self.delay_compensation else 0.0
+        L[LL.L_LEAD] = lead if self.delay_compensation else 0.0
         L[LL.L_DCONTACT] = (self.contact_distance if contact_distance is None
                             else contact_distance)
         L[LL.L_VENGAGE], L[LL.L_ALPHA] = self.v_engage, self.force_margin

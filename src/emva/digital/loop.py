@@ -201,13 +201,17 @@ class DigitalLoop:
             c[DK.C_DET_RV] = self.target.rv
         return c
 
-    def landing_delay(self) -> float:
-        """Lag of the velocity estimate the soft landing compensates (s): the
-        estimator's delay at the natural frequency, half a sample (zero-order
-        hold) and the sensor's lag."""
+    def landing_lead(self) -> float:
+        """Lag of the reading the soft landing compensates (s): half a sample
+        (zero-order hold) and the sensor's lag."""
         ch = self.chain
         lag = 0.0 if ch.sensor.omega == 0 else 1.0 / ch.sensor.omega
-        return ch.estimator_delay(self.params).delay + 0.5 * ch.sample_period + lag
+        return 0.5 * ch.sample_period + lag
+
+    def landing_delay(self) -> float:
+        """Lag of the velocity estimate the soft landing compensates (s): the
+        estimator's delay at the natural frequency and the reading's lead."""
+        return self.chain.estimator_delay(self.params).delay + self.landing_lead()
 
     def _pack_landing(self, iref_max: float) -> np.ndarray:
         if self.landing is None:
@@ -215,7 +219,9 @@ class DigitalLoop:
         self.C[L.C_CATCH] = L.CATCH_SOFT
         d_contact = self.landing.contact_distance or 3.0 * self.chain.sensor.reading_std
         return self.landing.pack(self.params, self.catch.stop, self.force.data, iref_max,
-                                 delay=self.landing_delay(), contact_distance=d_contact)
+                                 delay=self.landing_delay(), lead=self.landing_lead(),
+                                 sample_period=self.chain.sample_period,
+                                 contact_distance=d_contact)
 
     def _initial_state(self, x: float, v: float, t0: float) -> np.ndarray:
         p = self.params
