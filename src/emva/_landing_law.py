@@ -147,10 +147,16 @@ def track_current(L, M, d, w):
 
     The force cancels the spring and the friction and makes the speed error
     decay at ``kappa``; below the stop's gap it is the balance current, which
-    falls as the gap closes (the coil lowers a current quickly).
+    falls as the gap closes (the coil lowers a current quickly). Slower than
+    half of ``v_plan`` the armature may be stuck (static friction holds it
+    against a force that small): the friction counted is then ``1.2 Fs``,
+    enough to break it away.
     """
     s0 = L[L_DIR] * (L[L_XSTOP] - L[L_X0])
-    f = L[L_K] * (s0 - d) + stribeck(L, w) + L[L_M] * L[L_KAPPA] * (L[L_VPLAN] - w)
+    fric = stribeck(L, w)
+    if w < 0.5 * L[L_VPLAN]:
+        fric = 1.2 * L[L_FS] if 1.2 * L[L_FS] > fric else fric
+    f = L[L_K] * (s0 - d) + fric + L[L_M] * L[L_KAPPA] * (L[L_VPLAN] - w)
     i = current_for(M, f, L[L_GSTOP] + d)
     return i if i < L[L_IMAX] else L[L_IMAX]
 
