@@ -19,22 +19,29 @@ The contract, in numbered rules:
    on: it can act either way). The tracking law of rule 3 also holds at rest
    within ``d_contact`` of the stop.
 5. The virtual bench (:func:`bench_step`, once per sample) plans instead of
-   tracking: its coil cannot follow a force request (the current rises at
-   ``(V - R i - i L_c w / (g + L_g0)^2) / L(g)``, a few amperes per
-   millisecond near the stop), so every sample it chooses the catching
-   coil's current reference ``i_p`` for the rest of the approach by
-   shooting: :func:`predict_contact` integrates the armature together with
-   the coil driven to ``i_p`` from its measured current (rising from the
-   supply, falling through the reverse voltage, held while the supply can)
-   and returns the contact speed; a bisection finds the least ``i_p`` that
-   arrives at ``v_c`` (:func:`plan_current`). Modes: ``APPROACH`` (the
-   key-on law keeps pumping while the stop is out of reach even at the
-   current limit, or while the armature moves away), ``PLAN`` (the planned
-   reference, renewed every sample: the plan is the feedback) and ``HOLD``
-   (within ``d_contact`` of the stop), with ``PREHOLD`` (the holding
-   current before contact) between them. ``PLAN -> APPROACH`` when the
-   armature turns back before the stop; ``HOLD -> PLAN`` if it is knocked
-   off by more than ``4 d_contact``.
+   tracking at once: its coil cannot follow a force request (the current
+   rises at ``(V - R i - i L_c w / (g + L_g0)^2) / L(g)``, a few amperes per
+   millisecond near the stop, and the motional voltage eats the supply at
+   speed), and an armature that touches the stop with less than the current
+   ``i_bal`` balancing the springs there is pulled off again. Every sample
+   therefore plans the rest of the approach by shooting (:func:`flight`
+   integrates the armature together with the catching coil from its
+   measured current): the coil is driven to a level and, from a switch
+   time on, made to track the speed ``v_plan`` into the stop
+   (:func:`track_current`: spring, friction and the speed error cancelled,
+   the balance current that falls as the gap closes). :func:`plan` tries
+   ``N_SWITCH + 1`` switch times, each with the least level that arrives at
+   ``v_plan`` (:func:`plan_level`), and keeps the slowest contact among the
+   plans that touch with at least ``i_bal``. The plan is renewed every
+   sample (the plan is the feedback). Modes: ``APPROACH`` (the key-on law
+   keeps pumping while the stop is out of reach even at the current limit,
+   or while the armature moves away), ``PLAN`` (the planned level),
+   ``TRACK`` (the switch is due: the tracking current, kept until held; a
+   bounce comes back under it) and ``HOLD`` (within ``d_contact`` of the
+   stop: the holding current of rule 4). ``PLAN -> APPROACH`` when the
+   armature turns back before the stop; ``TRACK -> APPROACH`` only if it
+   moves away and neither tracking nor the holding current brings it back;
+   ``HOLD -> TRACK`` if it is knocked off by more than ``4 d_contact``.
 6. Delays are compensated before the law. The velocity estimate lags by
    ``tau`` (the estimator's delay plus the lead below) and is moved ahead
    with the model acceleration of the measured currents, ``v + a tau``; the
@@ -51,15 +58,12 @@ from ._force import current_for, force_ig
 
 # -- parameter array ---------------------------------------------------------------
 (L_M, L_K, L_X0, L_XSTOP, L_DIR, L_GSTOP, L_VC, L_LAM, L_KAPPA, L_FHOLD, L_TAU, L_DCONTACT,
- L_VENGAGE, L_ALPHA, L_FC, L_B, L_R, L_V, L_LS, L_LC, L_LG, L_IMAX, L_DT_PRED,
- L_T_PRED, L_LEAD, L_IHOLD, L_VSWITCH, L_IAPP, L_FAPP, L_IBAL, L_TS, L_VPLAN, L_FS, L_VS,
- L_DELTA) = range(35)
-L_SIZE = 35
+ L_VPLAN, L_FC, L_FS, L_VS, L_DELTA, L_B, L_R, L_V, L_LS, L_LC, L_LG, L_IMAX, L_DT_PRED,
+ L_T_PRED, L_LEAD, L_IHOLD, L_IBAL, L_TS) = range(30)
+L_SIZE = 30
 
-MODE_APPROACH, MODE_PLAN, MODE_HOLD, MODE_PREHOLD = 0, 1, 2, 3
-RISE, HELD, INSTANT = 0, 1, 2  # current during a prediction
+MODE_APPROACH, MODE_PLAN, MODE_HOLD, MODE_TRACK = 0, 1, 2, 3
 N_SWITCH = 12  # switch times a plan tries
-FULL = 1e6  # a force request no coil meets: the caller's clip makes it full current
 
 
 @nb.njit(cache=True, inline="always")
@@ -89,48 +93,6 @@ def track_force(L, x, v, friction):
 def hold_force(L):
     """Rule 4, signed (positive opens)."""
     return L[L_DIR] * L[L_FHOLD]
-
-
-@nb.njit(cache=True)
-def predict_arrival(L, M, d, w, i, current):
-    """Speed at the stop under full effort on the catching coil, or -1 if it turns back.
-
-    From distance ``d``, speed ``w`` and coil current ``i``: with ``current =
-    RISE`` the current rises under the full supply through ``L(g)``, less the
-    motional voltage of the closing gap, up to ``L_IMAX``; ``HELD`` keeps it
-    at ``i``; ``INSTANT`` puts it at ``L_IMAX`` at once. The force is
-    derated by ``alpha``; spring, Coulomb and
-    viscous friction (with the Stribeck rise at low speed) oppose. Explicit Euler at ``L_DT_PRED`` over at most
-    ``L_T_PRED`` seconds (a screening prediction, not the simulation).
-    """
-    if w <= 0.0:
-        return -1.0
-    dt = L[L_DT_PRED]
-    n = int(L[L_T_PRED] / dt) + 1
-    s0 = L[L_DIR] * (L[L_XSTOP] - L[L_X0])  # spring stretch at the stop, towards it
-    imax = L[L_IMAX]
-    if current == INSTANT or i > imax:
-        i = imax
-    for _ in range(n):
-        g = L[L_GSTOP] + d
-        f = L[L_ALPHA] * force_ig(M, i, g)
-        a = (f - L[L_K] * (s0 - d) - L[L_FC] - L[L_B] * w) / L[L_M]
-        if current == RISE and i < imax:
-            # L(g) di/dt = V - R i - i L'(g) dg/dt, and the gap closes at w: the motional
-            # voltage i L_c w / (g + L_g0)^2 eats much of the supply at speed
-            gl = g + L[L_LG]
-            ind = L[L_LS] + L[L_LC] / gl
-            i += dt * (L[L_V] - L[L_R] * i - i * L[L_LC] * w / (gl * gl)) / ind
-            if i > imax:
-                i = imax
-        w_new = w + a * dt
-        d -= 0.5 * (w + w_new) * dt
-        w = w_new
-        if d <= 0.0:
-            return w if w > 0.0 else 0.0
-        if w <= 0.0:
-            return -1.0
-    return -1.0
 
 
 @nb.njit(cache=True, inline="always")
@@ -167,13 +129,13 @@ def flight(L, M, d, w, i, i_ref, t_switch):
 
     From distance ``d``, speed ``w`` (towards the stop; negative: moving away,
     the flight counts once it turns) and coil current ``i``, the catching coil
-    driven to ``i_ref`` and, from ``t_switch`` on, to ``i_app``: the current
+    driven to ``i_ref`` and, from ``t_switch`` on, to :func:`track_current`: the current
     rises under the full supply through ``L(g)`` less the motional voltage
     of the closing gap, falls through the reverse supply, and once at its
     reference stays there while the supply can hold it. Spring, Coulomb and
-    viscous friction (with the Stribeck rise at low speed) oppose. Trapezoidal in the position at ``L_DT_PRED``
-    over at most ``L_T_PRED`` seconds (a planning prediction, not the
-    simulation).
+    viscous friction (with the Stribeck rise at low speed) oppose.
+    Trapezoidal in the position at ``L_DT_PRED`` over at most ``L_T_PRED``
+    seconds (a planning prediction, not the simulation).
     """
     dt = L[L_DT_PRED]
     n = int(L[L_T_PRED] / dt) + 1
@@ -224,7 +186,7 @@ def predict_contact(L, M, d, w, i, i_ref):
 
 @nb.njit(cache=True)
 def plan_level(L, M, d, w, i, t_switch):
-    """Rule 5: the least level in ``[0, L_IMAX]`` arriving at ``v_plan`` with the switch at ``t_switch``.
+    """Rule 5: the least level in ``[0, L_IMAX]`` arriving at ``v_plan``, switching at ``t_switch``.
 
     Returns ``(level, contact speed, duration, current at contact)`` of that
     flight. If even the limit arrives slower, the aim is half of what the
@@ -258,7 +220,7 @@ def plan(L, M, d, w, i):
     """Rule 5: the plan ``(level, t_switch)`` from distance ``d``, speed ``w``, current ``i``.
 
     The coil is driven to ``level`` and, from ``t_switch`` on, to the
-    approach current ``i_app``. A plan is admissible when it reaches the
+    tracking current (:func:`track_current`). A plan is admissible when it reaches the
     stop with at least the current ``i_bal`` that balances the springs there
     (the armature is not pulled off after contact). The switch times tried
     are ``N_SWITCH + 1`` points from now to the end of the flight without a
@@ -318,15 +280,14 @@ def bench_step(L, M, mode, xhat, vhat, i_catch, u_now, u_pump, friction):
     w = sigma * v_c
     dc = L[L_DCONTACT]
     d_p = d if d > 0.0 else 0.0
-    i_app = L[L_IAPP]
     if mode == MODE_HOLD:
         if d_meas > 4.0 * dc:
-            mode = MODE_PREHOLD
+            mode = MODE_TRACK
         else:
             return mode, current_request(L, M, L[L_IHOLD], d_meas)
     if d_meas <= dc:
         return MODE_HOLD, current_request(L, M, L[L_IHOLD], d_meas)
-    if mode == MODE_PREHOLD:
+    if mode == MODE_TRACK:
         # kept until held: the current is on its way, and a bounce comes back under it
         # (under the holding current if tracking is not enough); given up only when the
         # armature moves away and neither brings it back
@@ -344,5 +305,5 @@ def bench_step(L, M, mode, xhat, vhat, i_catch, u_now, u_pump, friction):
             return mode, u_pump
     i_p, t_switch = plan(L, M, d_p, w, i_catch)
     if t_switch < L[L_TS]:  # the switch falls before the next sample
-        return MODE_PREHOLD, current_request(L, M, track_current(L, M, d_p, w), d_meas)
+        return MODE_TRACK, current_request(L, M, track_current(L, M, d_p, w), d_meas)
     return MODE_PLAN, current_request(L, M, i_p, d_meas)

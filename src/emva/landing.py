@@ -38,8 +38,8 @@ class LandingLaw:
     ``v_contact`` (m/s) and ``slope`` (1/s) define the reference speed
     ``w_ref(d) = v_contact + slope d`` at distance ``d`` from the stop;
     ``gain`` (1/s) is the tracking rate; ``hold_margin`` the holding force
-    above the spring force at the stop. The bench settings: ``v_engage``
-    (m/s) and ``force_margin`` of the engagement prediction,
+    above the spring force at the stop. The bench settings: ``v_plan``
+    (m/s), the contact speed its planned approach aims at,
     ``contact_distance`` (m, 0 = automatic) and ``delay_compensation``.
     """
 
@@ -47,13 +47,12 @@ class LandingLaw:
     slope: float = 300.0
     gain: float = 500.0
     hold_margin: float = 0.2
-    v_engage: float = 0.4
-    force_margin: float = 0.85
+    v_plan: float = 0.04
     contact_distance: float = 0.0
     delay_compensation: bool = True
 
     def __post_init__(self) -> None:
-        for name in ("v_contact", "slope", "gain", "v_engage", "force_margin"):
+        for name in ("v_contact", "slope", "gain", "v_plan"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ParameterError(f"landing.{name} = {value:g}: expected a finite number > 0")
@@ -61,15 +60,12 @@ class LandingLaw:
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ParameterError(f"landing.{name} = {value:g}: expected a finite number >= 0")
-        if self.force_margin > 1:
-            raise ParameterError(
-                f"landing.force_margin = {self.force_margin:g}: expected a fraction in (0, 1]")
 
     @classmethod
     def from_params(cls, params: Params) -> LandingLaw:
         s = params.landing
-        return cls(s["v_contact"], s["slope"], s["gain"], s["hold_margin"], s["v_engage"],
-                   s["force_margin"], s["contact_distance"], bool(s["delay_compensation"]))
+        return cls(s["v_contact"], s["slope"], s["gain"], s["hold_margin"], s["v_plan"],
+                   s["contact_distance"], bool(s["delay_compensation"]))
 
     def time_along_reference(self, d: float) -> float:
         """Time the reference takes from distance ``d`` (m) to the stop."""
@@ -82,7 +78,8 @@ class LandingLaw:
 
         ``force_table``: ``F(i, g)`` as the kernels read it; ``i_limit``: the
         largest current the catching coil is driven to; ``delay``: the
-        estimate's lag to compensate (s).
+        velocity estimate's lag to compensate (s); ``lead``: the reading's (s);
+        ``sample_period``: the controller's (s).
         """
         from . import _landing_law as LL  # compiled on first use, not on import
         from ._force import current_for
@@ -95,27 +92,23 @@ class LandingLaw:
         L[LL.L_GSTOP] = params["plant.xM"] - x_stop if stop == "open" else x_stop
         L[LL.L_VC], L[LL.L_LAM], L[LL.L_KAPPA] = self.v_contact, self.slope, self.gain
         L[LL.L_FHOLD] = self.hold_force(params, stop)
-        L[LL.L_VSWITCH] = 0.05
-        L[LL.L_VPLAN] = float(__import__("os").environ.get("VPLAN", "0.04"))
         L[LL.L_IHOLD] = current_for(force_table, L[LL.L_FHOLD], L[LL.L_GSTOP])
-        L[LL.L_FS], L[LL.L_VS] = params["friction.Fs"], params["friction.vs"]
-        L[LL.L_DELTA] = params["friction.delta"]
-        L[LL.L_FAPP] = (params["plant.k"] * abs(x_stop - params.x0)
-                        + 1.2 * params["friction.Fs"])
-        L[LL.L_IAPP] = current_for(force_table, L[LL.L_FAPP], L[LL.L_GSTOP])
-        L[LL.L_IBAL] = current_for(force_table, params["plant.k"] * abs(x_stop - params.x0),
-                                   L[LL.L_GSTOP])
+        spring = params["plant.k"] * abs(x_stop - params.x0)
+        L[LL.L_IBAL] = current_for(force_table, spring, L[LL.L_GSTOP])
+        L[LL.L_VPLAN] = self.v_plan
         L[LL.L_TS] = sample_period
         L[LL.L_TAU] = delay if self.delay_compensation else 0.0
         L[LL.L_LEAD] = lead if self.delay_compensation else 0.0
         L[LL.L_DCONTACT] = (self.contact_distance if contact_distance is None
                             else contact_distance)
-        L[LL.L_VENGAGE], L[LL.L_ALPHA] = self.v_engage, self.force_margin
-        L[LL.L_FC], L[LL.L_B] = params["friction.Fc"], params["friction.b"]
+        f = params.friction
+        L[LL.L_FC], L[LL.L_FS], L[LL.L_VS] = f["Fc"], f["Fs"], f["vs"]
+        L[LL.L_DELTA], L[LL.L_B] = f["delta"], f["b"]
         c = params.coil
         L[LL.L_R], L[LL.L_V] = c["R"], c["V"]
         L[LL.L_LS], L[LL.L_LC], L[LL.L_LG] = c["L_leak"], c["L_c"], c["L_g0"]
         L[LL.L_IMAX] = i_limit
+        # planning flights: 10 us steps (a few per sample) over at most 20 ms
         L[LL.L_DT_PRED], L[LL.L_T_PRED] = 10e-6, 20e-3
         return L
 
@@ -247,17 +240,16 @@ def reach_binding(landing_params: np.ndarray, force_table: np.ndarray, x: float,
     """Why the stop is out of reach from ``(x, v)`` even with ``i_limit`` at once, or ``None``.
 
     ``landing_params``: the packed law (:meth:`LandingLaw.pack`); the
-    prediction is that of the bench law, with the current at the limit at
-    once and the full force counted on.
+    prediction is the bench law's flight, with the current at the limit at
+    once (and kept there while the supply can).
     """
     from . import _landing_law as LL  # compiled on first use, not on import
 
     L = landing_params.copy()
-    L[LL.L_ALPHA] = 1.0
     L[LL.L_IMAX] = i_limit
     sigma = L[LL.L_DIR]
     d = max(sigma * (L[LL.L_XSTOP] - x), 0.0)
-    if LL.predict_arrival(L, force_table, d, sigma * v, i_limit, LL.INSTANT) >= 0.0:
+    if LL.flight(L, force_table, d, sigma * v, i_limit, i_limit, math.inf)[0] >= 0.0:
         return None
     return (f"catching force: from x = {x * 1e3:.3f} mm, v = {v:.3f} m/s even "
             f"{i_limit:.2f} A at once cannot pull the armature to the stop against the springs")

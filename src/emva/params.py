@@ -246,10 +246,9 @@ SCHEMA: dict[str, tuple[Key, ...]] = {
            default=500.0, lo=0, hi=1e6, lo_open=True),
         _k("hold_margin", "-", "Holding force above the spring force at the stop, as a "
            "fraction (0.2 = 20 % more).", default=0.2, lo=0, hi=10),
-        _k("v_engage", "m/s", "Bench: the landing engages when the predicted arrival speed "
-           "under full effort is at most this.", default=0.4, lo=0, hi=100, lo_open=True),
-        _k("force_margin", "-", "Bench: fraction of the coil's force the engagement "
-           "prediction counts on.", default=0.85, lo=0, hi=1, lo_open=True),
+        _k("v_plan", "m/s", "Bench: contact speed the planned approach aims at (the sampled, "
+           "noisy loop lands within a few times this; keep it well below v_target).",
+           default=0.04, lo=0, hi=1, lo_open=True),
         _k("contact_distance", "m", "Bench: measured distance to the stop taken as contact "
            "(0 = three standard deviations of a reading).", default=0.0, lo=0, hi=1e-3,
            hint=_MM),

@@ -63,7 +63,8 @@ class ControllerRecord:
     u_request: np.ndarray  # force requested before saturation (N); 0 during the catch
     iref_upper: np.ndarray  # current references held until the next sample (A)
     iref_lower: np.ndarray
-    landing_mode: np.ndarray | None = None  # soft landing: 0 approach, 1 track, 2 hold; -1 before
+    # soft landing: 0 approach, 1 plan, 2 hold, 3 track; -1 before the catch
+    landing_mode: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
