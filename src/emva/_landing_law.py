@@ -258,6 +258,14 @@ def current_request(L, M, i, d_meas):
     return L[L_DIR] * force_ig(M, i, g)
 
 
+@nb.njit(cache=True, inline="always")
+def compensated(L, xhat, vhat, u_now, friction):
+    """Rule 6: ``(x, v)`` now from the estimates, their lags taken out."""
+    a_prev = (u_now - L[L_K] * (xhat - L[L_X0]) - friction) / L[L_M]
+    v_c = vhat + a_prev * L[L_TAU]
+    return xhat + v_c * L[L_LEAD], v_c
+
+
 @nb.njit(cache=True)
 def bench_step(L, M, mode, xhat, vhat, i_catch, u_now, u_pump, friction):
     """Rule 5: one sample of the bench law; returns ``(mode, u_request)``.
@@ -270,11 +278,7 @@ def bench_step(L, M, mode, xhat, vhat, i_catch, u_now, u_pump, friction):
     caller's inversion turns back into that current.
     """
     sigma = L[L_DIR]
-    tau = L[L_TAU]
-    # rule 6: the velocity estimate lags by tau, the reading only by the lead
-    a_prev = (u_now - L[L_K] * (xhat - L[L_X0]) - friction) / L[L_M]
-    v_c = vhat + a_prev * tau
-    x_c = xhat + v_c * L[L_LEAD]
+    x_c, v_c = compensated(L, xhat, vhat, u_now, friction)
     d_meas = sigma * (L[L_XSTOP] - xhat)
     d = sigma * (L[L_XSTOP] - x_c)
     w = sigma * v_c

@@ -59,7 +59,8 @@ the ideal plant (:mod:`emva._kernel`). The public wrapper is
     the trajectory is the same with or without them.
 11. Soft landing (``C[C_CATCH] = CATCH_SOFT``): the catch phase runs the law of
     :mod:`emva._landing_law` once per sample with its parameters ``LP``; its
-    mode lives in ``X[X_LMODE]``.
+    mode lives in ``X[X_LMODE]``. The catch starts when the estimate with its
+    lags taken out (the law's rule 6) is inside the detection ellipse.
 """
 
 import math
@@ -71,7 +72,7 @@ from .. import _core as core
 from .. import _layout as L
 from .._force import current_for, force_ig
 from .._kernel import friction_moving
-from .._landing_law import MODE_APPROACH, bench_step
+from .._landing_law import MODE_APPROACH, bench_step, compensated
 from .._strategy_laws import square_wave
 
 # -- slots of this plant (the core's first: emva._core, rule 1) ------------------------
@@ -450,8 +451,17 @@ def digital_kernel(P, M, E, S, C, LP, T, O, B, A, X, W, noise, t_end, t_out, out
                 phase = L.PH_KEYON
                 n_ev = core.log_event(ev_t, ev_kind, ev_x, ev_v, n_ev, t, L.EV_KICK_END, y[0], y[1])
             if phase == L.PH_KEYON and C[L.C_CATCH] != 0.0:
-                a_ = (xhat - C[C_DET_XC]) / C[C_DET_RX]
-                b_ = vhat / C[C_DET_RV]
+                x_det, v_det = xhat, vhat
+                if C[L.C_CATCH] == L.CATCH_SOFT:
+                    # the soft catch looks at the state with the estimate's lags taken
+                    # out (rule 11): a lagging speed can keep the estimate out of the
+                    # ellipse while the valve is in it
+                    xd = min(max(xhat, x_min), x_max)
+                    s_d = 1 if vhat > 0.0 else (-1 if vhat < 0.0 else 0)
+                    x_det, v_det = compensated(LP, xhat, vhat, net_force(P, M, xd, y[2], y[3]),
+                                               friction_moving(P, s_d, vhat))
+                a_ = (x_det - C[C_DET_XC]) / C[C_DET_RX]
+                b_ = v_det / C[C_DET_RV]
                 if a_ * a_ + b_ * b_ <= 1.0:
                     phase = L.PH_CATCH
                     info[I_TDET] = t
