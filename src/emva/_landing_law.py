@@ -63,7 +63,7 @@ from ._force import current_for, force_ig
 L_SIZE = 30
 
 MODE_APPROACH, MODE_PLAN, MODE_HOLD, MODE_TRACK = 0, 1, 2, 3
-N_SWITCH = 12  # switch times a plan tries
+N_SWITCH = 10  # switch times a plan tries
 
 
 @nb.njit(cache=True, inline="always")
@@ -110,14 +110,17 @@ def track_current(L, M, d, w):
     The force cancels the spring and the friction and makes the speed error
     decay at ``kappa``; below the stop's gap it is the balance current, which
     falls as the gap closes (the coil lowers a current quickly). Slower than
-    half of ``v_plan`` the armature may be stuck (static friction holds it
-    against a force that small): the friction counted is then ``1.2 Fs``,
-    enough to break it away.
+    a quarter of ``v_plan`` the armature may be stuck (static friction holds
+    it against a force that small): the friction counted rises to ``1.2 Fs``
+    at standstill, enough to break it away.
     """
     s0 = L[L_DIR] * (L[L_XSTOP] - L[L_X0])
     fric = stribeck(L, w)
-    if w < 0.5 * L[L_VPLAN]:
-        fric = 1.2 * L[L_FS] if 1.2 * L[L_FS] > fric else fric
+    slow = 0.25 * L[L_VPLAN]
+    if w < slow and 1.2 * L[L_FS] > fric:
+        # blend to the breakaway force as the speed falls to zero
+        blend = 1.0 if w <= 0.0 else 1.0 - w / slow
+        fric += blend * (1.2 * L[L_FS] - fric)
     f = L[L_K] * (s0 - d) + fric + L[L_M] * L[L_KAPPA] * (L[L_VPLAN] - w)
     i = current_for(M, f, L[L_GSTOP] + d)
     return i if i < L[L_IMAX] else L[L_IMAX]
@@ -134,8 +137,9 @@ def flight(L, M, d, w, i, i_ref, t_switch):
     of the closing gap, falls through the reverse supply, and once at its
     reference stays there while the supply can hold it. Spring, Coulomb and
     viscous friction (with the Stribeck rise at low speed) oppose.
-    Trapezoidal in the position at ``L_DT_PRED`` over at most ``L_T_PRED``
-    seconds (a planning prediction, not the simulation).
+    Trapezoidal in the position with steps of ``L_DT_PRED`` near the stop (up
+    to four times that far from it) over at most ``L_T_PRED`` seconds (a
+    planning prediction, not the simulation).
     """
     dt = L[L_DT_PRED]
     n = int(L[L_T_PRED] / dt) + 1
@@ -143,6 +147,12 @@ def flight(L, M, d, w, i, i_ref, t_switch):
     t = 0.0
     approaching = w > 0.0  # moving away first (a bounce): the flight may still come back
     for _ in range(n):
+        if t >= L[L_T_PRED]:
+            break
+        # far from the stop a step may cover up to 5 % of the distance left (at most
+        # four base steps); near it, the base step
+        h = 0.05 * d / abs(w) if w != 0.0 else dt
+        h = dt if h < dt else (4.0 * dt if h > 4.0 * dt else h)
         target = track_current(L, M, d, w) if t >= t_switch else i_ref
         g = L[L_GSTOP] + d
         gl = g + L[L_LG]
@@ -161,14 +171,14 @@ def flight(L, M, d, w, i, i_ref, t_switch):
         if w < 0.0:
             fric = -fric
         a = (force_ig(M, i, g) - L[L_K] * (s0 - d) - fric) / L[L_M]
-        i_new = i + dt * di
+        i_new = i + h * di
         if (i < target < i_new) or (i > target > i_new):
             i_new = target
         i = i_new if i_new > 0.0 else 0.0
-        w_new = w + a * dt
-        d -= 0.5 * (w + w_new) * dt
+        w_new = w + a * h
+        d -= 0.5 * (w + w_new) * h
         w = w_new
-        t += dt
+        t += h
         if d <= 0.0:
             return (w if w > 0.0 else 0.0), t, i
         if w > 0.0:

@@ -47,7 +47,7 @@ class LandingLaw:
     slope: float = 300.0
     gain: float = 500.0
     hold_margin: float = 0.2
-    v_plan: float = 0.04
+    v_plan: float = 0.05
     contact_distance: float = 0.0
     delay_compensation: bool = True
 

@@ -248,7 +248,7 @@ SCHEMA: dict[str, tuple[Key, ...]] = {
            "fraction (0.2 = 20 % more).", default=0.2, lo=0, hi=10),
         _k("v_plan", "m/s", "Bench: contact speed the planned approach aims at (the sampled, "
            "noisy loop lands within a few times this; keep it well below v_target).",
-           default=0.04, lo=0, hi=1, lo_open=True),
+           default=0.05, lo=0, hi=1, lo_open=True),
         _k("contact_distance", "m", "Bench: measured distance to the stop taken as contact "
            "(0 = three standard deviations of a reading).", default=0.0, lo=0, hi=1e-3,
            hint=_MM),
