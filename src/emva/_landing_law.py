@@ -36,8 +36,8 @@ The contract, in numbered rules:
    sample (the plan is the feedback). Modes: ``APPROACH`` (the key-on law
    keeps pumping while the stop is out of reach even at the current limit,
    or while the armature moves away), ``PLAN`` (the planned level),
-   ``TRACK`` (the switch is due: the tracking current, kept until held; a
-   bounce comes back under it) and ``HOLD`` (within ``d_contact`` of the
+   ``TRACK`` (the switch is due: the tracking current, kept until held once
+   slower than ``2 v_plan``; a bounce comes back under it) and ``HOLD`` (within ``d_contact`` of the
    stop: the holding current of rule 4). ``PLAN -> APPROACH`` when the
    armature turns back before the stop; ``TRACK -> APPROACH`` only if it
    moves away and neither tracking nor the holding current brings it back;
@@ -301,10 +301,12 @@ def bench_step(L, M, mode, xhat, vhat, i_catch, u_now, u_pump, friction):
             return mode, current_request(L, M, L[L_IHOLD], d_meas)
     if d_meas <= dc:
         return MODE_HOLD, current_request(L, M, L[L_IHOLD], d_meas)
+    if mode == MODE_TRACK and w > 2.0 * L[L_VPLAN]:
+        mode = MODE_PLAN  # still fast: the plan may choose again
     if mode == MODE_TRACK:
-        # kept until held: the current is on its way, and a bounce comes back under it
-        # (under the holding current if tracking is not enough); given up only when the
-        # armature moves away and neither brings it back
+        # kept until held once slow: the current is on its way, and a bounce comes back
+        # under it (under the holding current if tracking is not enough); given up only
+        # when the armature moves away and neither brings it back
         if sigma * vhat >= 0.0 or w >= 0.0 or flight(L, M, d_p, w, i_catch, 0.0, 0.0)[0] >= 0.0:
             return mode, current_request(L, M, track_current(L, M, d_p, w), d_meas)
         if flight(L, M, d_p, w, i_catch, L[L_IHOLD], np.inf)[0] >= 0.0:
