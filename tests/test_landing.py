@@ -82,8 +82,10 @@ def test_landing_parameters_are_validated():
         keyon(preset(), 22.0, landing="gentle")
     with pytest.raises(ParameterError, match="landing.v_contact"):
         variant(landing__v_contact=0.0)
-    with pytest.raises(ParameterError, match="landing.force_margin"):
-        LandingLaw(force_margin=1.5)
+    with pytest.raises(ParameterError, match="landing.v_plan"):
+        LandingLaw(v_plan=0.0)
+    with pytest.raises(ParameterError, match="landing.v_plan"):
+        variant(landing__v_plan=-0.01)
 
 
 def test_cli_json_has_the_landing_and_energy_keys(capsys):

@@ -35,6 +35,16 @@ def test_ideal_landings_over_drawn_valves_are_seeded_and_soft():
     assert d["n"] == 6 and d["band_95"][1] == 1.0
 
 
+def test_a_smaller_run_is_the_prefix_of_a_larger_one():
+    # the draws are made valve by valve: the first valves of a large run are those of a
+    # small one (before, each key's n values were drawn in turn and every n drew others)
+    small = landing_monte_carlo(preset(), 3, seed=5, digital=False)
+    large = landing_monte_carlo(preset(), 7, seed=5, digital=False)
+    for key, values in small.samples.items():
+        assert np.array_equal(values, large.samples[key][:3])
+    assert np.array_equal(small.v_contact, large.v_contact[:3], equal_nan=True)
+
+
 def test_bad_ranges_are_refused():
     with pytest.raises(ParameterError, match="friction"):
         landing_monte_carlo(preset(), 2, friction=1.5, digital=False)

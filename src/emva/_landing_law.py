@@ -59,8 +59,8 @@ from ._force import current_for, force_ig
 # -- parameter array ---------------------------------------------------------------
 (L_M, L_K, L_X0, L_XSTOP, L_DIR, L_GSTOP, L_VC, L_LAM, L_KAPPA, L_FHOLD, L_TAU, L_DCONTACT,
  L_VPLAN, L_FC, L_FS, L_VS, L_DELTA, L_B, L_R, L_V, L_LS, L_LC, L_LG, L_IMAX, L_DT_PRED,
- L_T_PRED, L_LEAD, L_IHOLD, L_IBAL, L_TS) = range(30)
-L_SIZE = 30
+ L_T_PRED, L_LEAD, L_IHOLD, L_IBAL, L_TS, L_INSTANT) = range(31)
+L_SIZE = 31
 
 MODE_APPROACH, MODE_PLAN, MODE_HOLD, MODE_TRACK = 0, 1, 2, 3
 N_SWITCH = 10  # switch times a plan tries
@@ -126,6 +126,16 @@ def track_current(L, M, d, w):
     return i if i < L[L_IMAX] else L[L_IMAX]
 
 
+@nb.njit(cache=True, inline="always")
+def _accel(L, M, d, w, i):
+    """Acceleration towards the stop at distance ``d``, speed ``w``, catching current ``i``."""
+    s0 = L[L_DIR] * (L[L_XSTOP] - L[L_X0])  # spring stretch at the stop, towards it
+    fric = stribeck(L, w)  # with the Stribeck rise: a slow approach can stall
+    if w < 0.0:
+        fric = -fric
+    return (force_ig(M, i, L[L_GSTOP] + d) - L[L_K] * (s0 - d) - fric) / L[L_M]
+
+
 @nb.njit(cache=True)
 def flight(L, M, d, w, i, i_ref, t_switch):
     """One predicted approach: ``(speed at the stop or -1 if it turns back, duration, current)``.
@@ -135,17 +145,18 @@ def flight(L, M, d, w, i, i_ref, t_switch):
     driven to ``i_ref`` and, from ``t_switch`` on, to :func:`track_current`: the current
     rises under the full supply through ``L(g)`` less the motional voltage
     of the closing gap, falls through the reverse supply, and once at its
-    reference stays there while the supply can hold it. Spring, Coulomb and
+    reference stays there while the supply can hold it (an ideal actuator,
+    ``L_INSTANT``: at its reference at once). Spring, Coulomb and
     viscous friction (with the Stribeck rise at low speed) oppose.
-    Trapezoidal in the position with steps of ``L_DT_PRED`` near the stop (up
-    to four times that far from it) over at most ``L_T_PRED`` seconds (a
-    planning prediction, not the simulation).
+    Velocity Verlet with steps of ``L_DT_PRED`` near the stop (up to four
+    times that far from it) over at most ``L_T_PRED`` seconds (a planning
+    prediction, not the simulation).
     """
     dt = L[L_DT_PRED]
     n = int(L[L_T_PRED] / dt) + 1
-    s0 = L[L_DIR] * (L[L_XSTOP] - L[L_X0])  # spring stretch at the stop, towards it
     t = 0.0
     approaching = w > 0.0  # moving away first (a bounce): the flight may still come back
+    a = _accel(L, M, d, w, i)
     for _ in range(n):
         if t >= L[L_T_PRED]:
             break
@@ -154,8 +165,7 @@ def flight(L, M, d, w, i, i_ref, t_switch):
         h = 0.05 * d / abs(w) if w != 0.0 else dt
         h = dt if h < dt else (4.0 * dt if h > 4.0 * dt else h)
         target = track_current(L, M, d, w) if t >= t_switch else i_ref
-        g = L[L_GSTOP] + d
-        gl = g + L[L_LG]
+        gl = L[L_GSTOP] + d + L[L_LG]
         ind = L[L_LS] + L[L_LC] / gl
         emf = i * L[L_LC] * w / (gl * gl)
         if i < target:
@@ -166,21 +176,21 @@ def flight(L, M, d, w, i, i_ref, t_switch):
             di = (L[L_V] - L[L_R] * i - emf) / ind
             if di > 0.0:
                 di = 0.0
-        # Stribeck friction: a slow approach can stall short of the stop
-        fric = stribeck(L, w)
-        if w < 0.0:
-            fric = -fric
-        a = (force_ig(M, i, g) - L[L_K] * (s0 - d) - fric) / L[L_M]
         i_new = i + h * di
-        if (i < target < i_new) or (i > target > i_new):
-            i_new = target
-        i = i_new if i_new > 0.0 else 0.0
-        w_new = w + a * h
-        d -= 0.5 * (w + w_new) * h
-        w = w_new
+        if (i < target < i_new) or (i > target > i_new) or L[L_INSTANT] != 0.0:
+            i_new = target  # reached, or an ideal actuator (no coil dynamics)
+        i_new = i_new if i_new > 0.0 else 0.0
+        # velocity Verlet (second order): drift with the old acceleration, kick with
+        # the mean of the old and the new (friction at the predicted speed)
+        d_new = d - (w + 0.5 * a * h) * h
+        a_new = _accel(L, M, d_new, w + a * h, i_new)
+        a_mean = 0.5 * (a + a_new)
+        if d_new <= 0.0:  # the stop within this step: the speed there
+            w2 = w * w + 2.0 * a_mean * d
+            return (math.sqrt(w2) if w2 > 0.0 else 0.0), t + h, i_new
+        w += a_mean * h
+        d, i, a = d_new, i_new, a_new
         t += h
-        if d <= 0.0:
-            return (w if w > 0.0 else 0.0), t, i
         if w > 0.0:
             approaching = True
         elif approaching:

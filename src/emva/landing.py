@@ -73,13 +73,15 @@ class LandingLaw:
 
     def pack(self, params: Params, stop: str, force_table: np.ndarray, i_limit: float, *,
              delay: float = 0.0, lead: float = 0.0, sample_period: float = 0.0,
+             instant_current: bool = False,
              contact_distance: float | None = None) -> np.ndarray:
         """The compiled law's parameter array (layout of :mod:`emva._landing_law`).
 
         ``force_table``: ``F(i, g)`` as the kernels read it; ``i_limit``: the
         largest current the catching coil is driven to; ``delay``: the
         velocity estimate's lag to compensate (s); ``lead``: the reading's (s);
-        ``sample_period``: the controller's (s).
+        ``sample_period``: the controller's (s); ``instant_current``: the
+        currents follow their references at once (an ideal actuator).
         """
         from . import _landing_law as LL  # compiled on first use, not on import
         from ._force import current_for
@@ -92,11 +94,13 @@ class LandingLaw:
         L[LL.L_GSTOP] = params["plant.xM"] - x_stop if stop == "open" else x_stop
         L[LL.L_VC], L[LL.L_LAM], L[LL.L_KAPPA] = self.v_contact, self.slope, self.gain
         L[LL.L_FHOLD] = self.hold_force(params, stop)
-        L[LL.L_IHOLD] = current_for(force_table, L[LL.L_FHOLD], L[LL.L_GSTOP])
-        spring = params["plant.k"] * abs(x_stop - params.x0)
-        L[LL.L_IBAL] = current_for(force_table, spring, L[LL.L_GSTOP])
+        if force_table.size > 1:  # the currents of the bench law (the ideal loop has none)
+            L[LL.L_IHOLD] = current_for(force_table, L[LL.L_FHOLD], L[LL.L_GSTOP])
+            spring = params["plant.k"] * abs(x_stop - params.x0)
+            L[LL.L_IBAL] = current_for(force_table, spring, L[LL.L_GSTOP])
         L[LL.L_VPLAN] = self.v_plan
         L[LL.L_TS] = sample_period
+        L[LL.L_INSTANT] = 1.0 if instant_current else 0.0
         L[LL.L_TAU] = delay if self.delay_compensation else 0.0
         L[LL.L_LEAD] = lead if self.delay_compensation else 0.0
         L[LL.L_DCONTACT] = (self.contact_distance if contact_distance is None

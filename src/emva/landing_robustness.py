@@ -73,19 +73,19 @@ def wilson_band(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
 
 def _draw(params: Params, n: int, seed: int, friction: float, spring_mass: float,
           resistance: float, supply: tuple[float, float]) -> list[dict]:
-    rng = np.random.default_rng(seed)
-
-    def scaled(key: str, rel: float) -> np.ndarray:
-        return params[key] * rng.uniform(1 - rel, 1 + rel, n)
-
-    fc, fs, b = (scaled("friction.Fc", friction), scaled("friction.Fs", friction),
-                 scaled("friction.b", friction))
-    fs = np.maximum(fs, fc)  # static friction stays at or above Coulomb friction
-    k, m = scaled("plant.k", spring_mass), scaled("plant.m", spring_mass)
-    R = scaled("coil.R", resistance)
-    V = rng.uniform(supply[0], supply[1], n)
-    return [{"friction.Fc": fc[j], "friction.Fs": fs[j], "friction.b": b[j], "plant.k": k[j],
-             "plant.m": m[j], "coil.R": R[j], "coil.V": V[j]} for j in range(n)]
+    # one row of uniforms per valve, drawn in order: the first m valves of a run of n
+    # are those of a run of m (a smaller run is a prefix of a larger one)
+    u = np.random.default_rng(seed).uniform(size=(n, 7))
+    spread = {"friction.Fc": friction, "friction.Fs": friction, "friction.b": friction,
+              "plant.k": spring_mass, "plant.m": spring_mass, "coil.R": resistance}
+    draws = []
+    for row in u:
+        d = {key: params[key] * (1 - rel + 2 * rel * row[c])
+             for c, (key, rel) in enumerate(spread.items())}
+        d["friction.Fs"] = max(d["friction.Fs"], d["friction.Fc"])  # Fs stays >= Fc
+        d["coil.V"] = supply[0] + (supply[1] - supply[0]) * row[6]
+        draws.append({key: float(v) for key, v in d.items()})
+    return draws
 
 
 def _one(args: tuple) -> tuple[float, bool]:

@@ -222,6 +222,7 @@ class DigitalLoop:
         return self.landing.pack(self.params, self.catch.stop, self.force.data, iref_max,
                                  delay=self.landing_delay(), lead=self.landing_lead(),
                                  sample_period=self.chain.sample_period,
+                                 instant_current=self.chain.actuator == "ideal",
                                  contact_distance=d_contact)
 
     def _initial_state(self, x: float, v: float, t0: float) -> np.ndarray:
