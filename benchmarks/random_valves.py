@@ -11,8 +11,14 @@ event twice at one instant, and the limit statuses (``max_steps``,
 ``max_events``, ``step_size_underflow``) of valves with ``r < 1``.
 
     python benchmarks/random_valves.py [--n 10000] [--seed 0] [--json]
+    python benchmarks/random_valves.py --seed 1 --sets 912 3171 --dump DIR
 
-A count, not a timing: the sets are the same for a given seed.
+A count, not a timing: the sets are the same for a given seed (set ``i`` is
+the ``i``-th valid draw, whatever ``--seconds`` cut). ``--sets`` runs only
+the listed sets (the others are drawn and skipped, so a set is reproduced
+in seconds); ``--dump DIR`` writes every limit case with ``r < 1`` to
+``DIR/set_<i>_<kind>.json`` (the raw parameters and how it was run, the
+layout of the limit cases in ``tests/data``).
 """
 
 from __future__ import annotations
@@ -24,6 +30,7 @@ import sys
 import time
 import traceback
 from collections import Counter
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -72,8 +79,11 @@ def repeats(events: emva.EventLog) -> int:
     return int(np.sum((np.diff(events.t) == 0.0) & (np.diff(events.code) == 0)))
 
 
-def run(n: int, seed: int, seconds: float = math.inf) -> dict[str, Any]:
+def run(n: int, seed: int, seconds: float = math.inf, sets: frozenset[int] = frozenset(),
+        dump: Path | None = None) -> dict[str, Any]:
     rng = np.random.default_rng(seed)
+    if sets:
+        n = min(n, max(sets))
     counts: dict[str, Counter] = {"simulate": Counter(), "keyon": Counter()}
     crashes: list[str] = []
     refused = same_instant = 0
@@ -95,6 +105,10 @@ def run(n: int, seed: int, seconds: float = math.inf) -> dict[str, Any]:
         law = (emva.OPEN_LOOP if mode == "open"
                else emva.KeyOnLaw.from_params(params, kickoff=mode == "kick"))
         gain = _log_uniform(rng, 1e-3, SCHEMA["control"][0].hi)
+        if sets and done not in sets:
+            continue
+        extra = {"mode": str(mode), "open_loop": mode == "open", "kick": mode == "kick",
+                 "x_init": x_init, "v_init": v_init, "K": gain, "catch": True}
         for kind in ("simulate", "keyon"):
             try:
                 if kind == "simulate":
@@ -108,14 +122,20 @@ def run(n: int, seed: int, seconds: float = math.inf) -> dict[str, Any]:
             if repeats(traj.events):
                 same_instant += 1
             if traj.status in LIMITS and params["impact.r"] < 1.0:
-                limit_r_below_1.append({"set": done, "kind": kind, "status": traj.status,
-                                        "params": raw})
+                case = {"i": done, "seed": seed, "kind": kind, "status": traj.status,
+                        "t_final": traj.final["t"], "events": len(traj.events),
+                        "extra": extra, "params": raw}
+                limit_r_below_1.append(case)
+                if dump is not None:
+                    dump.mkdir(parents=True, exist_ok=True)
+                    (dump / f"set_{done}_{kind}.json").write_text(
+                        json.dumps(case, indent=1, default=float))
     return {"n": done, "seed": seed, "refused_draws": refused,
             "status_counts": {k: dict(v) for k, v in counts.items()},
             "crashes": len(crashes), "crash_examples": crashes[:3],
             "same_instant_repeats": same_instant,
             "limit_statuses_r_below_1": len(limit_r_below_1),
-            "limit_examples": limit_r_below_1[:5],
+            "limit_examples": limit_r_below_1,
             "seconds": time.perf_counter() - t0}
 
 
@@ -125,9 +145,13 @@ def main() -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--seconds", type=float, default=math.inf,
                     help="stop drawing after this wall time (the count run is reported)")
+    ap.add_argument("--sets", type=int, nargs="+", default=[],
+                    help="run only these sets (numbered from 1 in the order drawn)")
+    ap.add_argument("--dump", type=Path, default=None,
+                    help="folder to write each limit case with r < 1 as JSON")
     ap.add_argument("--json", action="store_true", help="machine-readable output")
     args = ap.parse_args()
-    res = run(args.n, args.seed, args.seconds)
+    res = run(args.n, args.seed, args.seconds, frozenset(args.sets), args.dump)
     if args.json:
         print(json.dumps(res, indent=2, default=float))
         return 0
@@ -141,8 +165,10 @@ def main() -> int:
     for ex in res["crash_examples"]:
         print("  crash:", ex.strip().splitlines()[-1])
     for ex in res["limit_examples"]:
-        print(f"  limit: set {ex['set']} {ex['kind']} {ex['status']} r = "
-              f"{ex['params']['impact']['r']:.3g}")
+        print(f"  limit: set {ex['i']} {ex['kind']} {ex['status']} at t = "
+              f"{ex['t_final']:.6g} s after {ex['events']} events, r = "
+              f"{ex['params']['impact']['r']:.3g}, law {ex['params']['control']['law']}, "
+              f"{ex['extra']['mode']}")
     return 0
 
 

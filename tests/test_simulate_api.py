@@ -7,6 +7,7 @@ import pytest
 from _support import preset
 
 import emva
+from emva.simulate import EVENTS_FIRST
 
 
 def test_uniform_samples_span_the_run() -> None:
@@ -84,4 +85,4 @@ def test_a_bounded_run_reports_its_status(options: emva.SimulationOptions, statu
     assert traj.status == status and not traj.ok
     assert traj.final["t"] < 0.5
     assert traj.stats["steps"] + traj.stats["rejected"] <= options.max_steps
-    assert len(traj.events) <= options.max_events
+    assert len(traj.events) <= (options.max_events or EVENTS_FIRST)

@@ -115,6 +115,7 @@ from ._layout import (
     CATCH_SOFT,
     EV_DZ_IN,
     EV_DZ_OUT,
+    EV_DZ_SLIDE,
     EV_ENERGY,
     EV_IMPACT,
     EV_KICK_END,
@@ -134,6 +135,7 @@ from ._layout import (
     I_XK,
     LAW_ENERGY,
     LAW_NONE,
+    LAW_PAPER,
     LAW_RESONANCE,
     O_ATOL_V,
     O_ATOL_X,
@@ -178,22 +180,30 @@ C_SIZE = C_CORE_SIZE + 1
 I_SIZE = I_CORE_SIZE
 OUT_U = 2  # sample columns: x, v, then the applied force
 OUT_SIZE = 3
+DZ_SLIDE = 2  # dead-zone flag: 0 outside, 1 inside, 2 sliding on |v| = eps (rule 9)
 
 
 # -- model pieces --------------------------------------------------------------
 @nb.njit(cache=True, inline="always")
 def friction_moving(P, s, v):
-    """Stribeck friction for direction s (smoothly extended past v = 0)."""
+    """Stribeck friction for direction s, extended past v = 0 (a step that crosses a
+    turning point evaluates it there before the turn is located).
+
+    The Stribeck term ``e = exp(-|w / vs|^delta)`` (``w = s v``) is continued to
+    ``w < 0`` by its reflection ``2 - e`` about its value 1 at the turn: continuous
+    with its first derivative, and bounded by ``2 (Fs - Fc)``. (The analytic
+    continuation ``exp(|w / vs|^delta)`` grows without bound: under a force that
+    reverses the motion within a step shorter than the step floor, 1e-15 s, it
+    made every step fail the error test down to a step-size underflow.)"""
     w = s * v
     if P[P_DELTA] == 1.0:
-        arg = -w / P[P_VS]
+        q = abs(w) / P[P_VS]
     else:
         q = abs(w / P[P_VS]) ** P[P_DELTA]
-        arg = -q if w >= 0.0 else q
-    if arg > 50.0:
-        arg = 50.0
     # far from v = 0 the Stribeck term is below 1e-17 of (Fs - Fc): skip exp
-    e = math.exp(arg) if arg > -40.0 else 0.0
+    e = math.exp(-q) if q < 40.0 else 0.0
+    if w < 0.0:
+        e = 2.0 - e
     return s * (P[P_FC] + (P[P_FS] - P[P_FC]) * e) + P[P_B] * v
 
 
@@ -247,6 +257,9 @@ def catch_force(P, C, bound, catch, x, v, s):
 def u_applied(P, C, bound, catch, phase, t, x, v, s, dz, eside, sat):
     if phase == PH_CATCH:
         return catch_force(P, C, bound, catch, x, v, s)
+    if dz == DZ_SLIDE:
+        # sliding on |v| = eps (rule 9): the equivalent control holds the speed
+        return P[P_K] * (x - P[P_X0]) + friction_moving(P, s, v)
     if eside == 0 and int(C[C_LAW]) == LAW_ENERGY and phase == PH_KEYON and s != 0:
         # sliding on E = E*: the equivalent control cancels friction, within
         # the gain and the coil bound (leaving the surface is an event)
@@ -300,6 +313,28 @@ def energy_side(C, P, x, v):
     if int(C[C_LAW]) != LAW_ENERGY:
         return -1
     return 1 if energy(P, x, v) > C[C_ESTAR] else -1
+
+
+@nb.njit(cache=True)
+def dz_slide_parts(P, C, bound, x, s, eside):
+    """The two Filippov conditions of a slide on the dead-zone boundary ``v = s eps``
+    (rule 9): ``(s F_in, -s F_out)``, both positive while the armature slides. ``F_in``
+    is the net force inside the dead zone (no control), pushing the speed out;
+    ``F_out`` the net force outside, with the law's force on the side ``eside`` and
+    the coil bound, pulling it back in."""
+    v = s * C[C_EPS]
+    f_in = -P[P_K] * (x - P[P_X0]) - friction_moving(P, s, v)
+    ur = u_request(C, PH_KEYON, 0.0, s, 0, eside)
+    u_out = segment_u(P, bound, x, ur, saturated(P, C, bound, ur, x))
+    return s * f_in, -s * (f_in + u_out)
+
+
+@nb.njit(cache=True)
+def dz_slide_value(P, C, bound, x, s):
+    """Positive while the slide on ``v = s eps`` lasts (rule 9); the law's side is that
+    of the energy at the point, so the slide also ends where ``E`` reaches ``E*``."""
+    gi, go = dz_slide_parts(P, C, bound, x, s, energy_side(C, P, x, s * C[C_EPS]))
+    return gi if gi < go else go
 
 
 @nb.njit(cache=True)
@@ -362,6 +397,8 @@ def _event_value(kind, P, C, T, bound, x, v, s, ur):
         return abs(ur) - bound_towards(P, bound, x, d)
     if kind == EV_DZ_IN:
         return s * v - C[C_EPS]
+    if kind == EV_DZ_SLIDE:
+        return dz_slide_value(P, C, bound, x, s)
     if kind == EV_ENERGY:
         return energy(P, x, v) - C[C_ESTAR]
     if kind == EV_TARGET:
@@ -568,7 +605,7 @@ def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out, 
         if status != ST_RUNNING:
             break
 
-        generic = phase == PH_CATCH or (law == LAW_ENERGY and eside == 0)
+        generic = phase == PH_CATCH or (law == LAW_ENERGY and eside == 0) or dz == DZ_SLIDE
         if not have_k1:  # first stage, unless reused (FSAL, or after a rejection)
             kx1 = v
             u1 = (u_applied(P, C, bound, catch, phase, t, x, v, s, dz, eside, sat)
@@ -596,11 +633,11 @@ def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out, 
         active[0] = True
         active[1] = True
         if phase != PH_CATCH and C[C_SATURATE] != 0.0 and ur != 0.0 and not (
-                law == LAW_ENERGY and eside == 0):
+                law == LAW_ENERGY and eside == 0) and dz != DZ_SLIDE:
             active[2] = True
         if phase == PH_KEYON and C[C_EPS] > 0.0 and law != LAW_NONE:
             active[3] = True
-        if phase == PH_KEYON and law == LAW_ENERGY and eside != 0:
+        if phase == PH_KEYON and law == LAW_ENERGY and eside != 0 and dz != DZ_SLIDE:
             active[4] = True
         if target_on and not entered:
             active[5] = True
@@ -630,9 +667,12 @@ def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out, 
             if not active[e]:
                 continue
             kind = kinds[e]
+            if kind == EV_DZ_IN and dz == DZ_SLIDE:
+                kind = EV_DZ_SLIDE  # the end of the slide on |v| = eps
             gb = _event_value(kind, P, C, T, bound, x_new, v_new, s, ur)
             # side of the surface the segment is on
-            if kind == EV_TURN or kind == EV_IMPACT or kind == EV_TARGET or kind == EV_SLIDE_END:
+            if (kind == EV_TURN or kind == EV_IMPACT or kind == EV_TARGET
+                    or kind == EV_SLIDE_END or kind == EV_DZ_SLIDE):
                 side = 1.0
             elif kind == EV_SAT_ON:
                 side = 1.0 if sat == 1 else -1.0
@@ -816,9 +856,41 @@ def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out, 
         elif kind == EV_SAT_ON:
             sat = 0 if sat == 1 else 1
             log_kind = EV_SAT_ON if sat == 1 else EV_SAT_OFF
+        elif kind == EV_DZ_IN and dz == DZ_SLIDE:
+            # the slide on |v| = eps ends (rule 9): into the dead zone when the force
+            # inside no longer pushes the speed out, else out of it
+            v = s * C[C_EPS]
+            gi, go = dz_slide_parts(P, C, bound, x, s, eside)
+            if gi <= go:
+                dz = 1
+                log_kind = EV_DZ_IN
+            else:
+                dz = 0
+                log_kind = EV_DZ_OUT
+                if law == LAW_ENERGY and go > 0.0:
+                    # the braking side would still hold: E reached E* (the energy
+                    # switch of the law, as at an EV_ENERGY event)
+                    n_ev = log_event(ev_t, ev_kind, ev_x, ev_v, n_ev, t, EV_DZ_OUT, x, v)
+                    log_kind = EV_ENERGY
+                    lim = C[C_K]
+                    if C[C_SATURATE] != 0.0:
+                        bd = bound_towards(P, bound, x, s)
+                        if bd < lim:
+                            lim = bd
+                    eside = 0 if lim > abs(friction_moving(P, s, v)) else -1
+            ur = u_request(C, phase, t, s, dz, eside)
+            sat = saturated(P, C, bound, ur, x) if (phase != PH_CATCH and eside != 0) else 0
         elif kind == EV_DZ_IN:
             dz = 0 if dz == 1 else 1
             log_kind = EV_DZ_IN if dz == 1 else EV_DZ_OUT
+            if phase == PH_KEYON and (law == LAW_PAPER or law == LAW_ENERGY) and eside != 0:
+                # both sides of |v| = eps push the speed back onto it: a Filippov slide
+                # (rule 9), not a crossing at every step
+                gi, go = dz_slide_parts(P, C, bound, x, s, eside)
+                if gi > 0.0 and go > 0.0:
+                    dz = DZ_SLIDE
+                    v = s * C[C_EPS]
+                    log_kind = EV_DZ_SLIDE
             ur = u_request(C, phase, t, s, dz, eside)
             sat = saturated(P, C, bound, ur, x) if phase != PH_CATCH else 0
         elif kind == EV_ENERGY:

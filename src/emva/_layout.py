@@ -46,9 +46,10 @@ STATUS_NAMES = ("running", "completed", "rest", "held", "target", "max_steps",
 
 (EV_TURN, EV_STICK, EV_SLIP, EV_IMPACT, EV_REST_ON_STOP, EV_LEAVE_STOP, EV_SAT_ON,
  EV_SAT_OFF, EV_DZ_IN, EV_DZ_OUT, EV_ENERGY, EV_TARGET, EV_KICK_END, EV_START,
- EV_SLIDE_END, EV_CATCH_START) = range(16)
+ EV_SLIDE_END, EV_CATCH_START, EV_DZ_SLIDE) = range(17)
 EVENT_NAMES = ("turn", "stick", "slip", "impact", "rest_on_stop", "leave_stop",
                "saturate", "unsaturate", "deadzone_in", "deadzone_out", "energy_switch",
-               "target_entry", "kickoff_end", "start", "energy_slide_end", "catch_start")
+               "target_entry", "kickoff_end", "start", "energy_slide_end", "catch_start",
+               "deadzone_slide")
 
 PH_KICK, PH_KEYON, PH_CATCH = 0, 1, 2

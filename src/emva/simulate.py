@@ -38,6 +38,29 @@ TargetEntry = StateSample
 IDEAL_CONTACT = 10e-6
 
 
+#: the events a run logs before its event rate decides whether the log grows
+#: (``SimulationOptions.max_events = None``)
+EVENTS_FIRST = 200_000
+
+
+def grown_event_count(ev_t: np.ndarray, t_start: float, t_end: float,
+                      max_steps: int) -> int:
+    """The event count a run that filled the log ``ev_t`` needs to reach ``t_end`` at
+    the rate of the log's second half (at least twice the log, so the reruns cost at
+    most as much again as the last), or 0 when the events accumulate: the second half
+    took no time, or the events still to come at that rate exceed ``max_steps`` (each
+    takes at least one step, so such a run would end at the step budget anyway)."""
+    m = ev_t.size
+    t_f = float(ev_t[m - 1])
+    span = t_f - float(ev_t[m // 2])
+    if not span > 0.0:
+        return 0
+    more = (t_end - t_f) / span * (m - m // 2)
+    if not m + more <= max_steps:
+        return 0
+    return int(max(2 * m, 1.25 * (m + more)))
+
+
 @dataclass(frozen=True)
 class SimulationOptions:
     """Integrator and safety settings (SI units).
@@ -46,7 +69,12 @@ class SimulationOptions:
     steps; ``h_max``: largest step; ``event_tol``: time accuracy of event
     location; ``zeno_v``: rebound speed below which an accumulation of
     impacts is summed in closed form; ``max_steps`` and ``max_events`` bound
-    the run, which then ends with that status.
+    the run, which then ends with that status. ``max_events = None`` (the
+    default) sizes the event log for the run: it holds :data:`EVENTS_FIRST`
+    events and grows while they come at a steady rate (a limit cycle that keeps
+    producing events until ``t_end`` completes), as long as the events still to
+    come at that rate fit in ``max_steps`` (every event takes a step); events
+    that accumulate, ever closer in time, end the run at ``max_events``.
     """
 
     rtol: float = 1e-8
@@ -55,7 +83,7 @@ class SimulationOptions:
     h_max: float = 2e-4
     h0: float = 1e-6
     max_steps: int = 5_000_000
-    max_events: int = 200_000
+    max_events: int | None = None
     event_tol: float = 1e-12
     zeno_v: float = 1e-6
     stop_when_held: bool = True
@@ -63,7 +91,7 @@ class SimulationOptions:
     def pack(self) -> np.ndarray:
         """The options as the kernels' array, one slot per field of ``OPTION_FIELDS``
         (a field this class lacks, such as ``atol_i`` here, packs as 0)."""
-        return np.array([float(getattr(self, name, 0.0)) for name in L.OPTION_FIELDS])
+        return np.array([float(getattr(self, name, 0.0) or 0.0) for name in L.OPTION_FIELDS])
 
 
 @dataclass(frozen=True)
@@ -233,14 +261,25 @@ def simulate(
                                    contact_distance=landing.contact_distance or IDEAL_CONTACT)
     out = np.zeros((t_out.size, K.OUT_SIZE))
     # The event buffer is sized for the expected count (a few per half
-    # period); a run that fills it is redone once with the full allowance.
+    # period); a run that fills it is redone with the full allowance, and without
+    # a fixed max_events with the log its steady event rate needs (grown_event_count).
+    allowance = options.max_events if options.max_events is not None else EVENTS_FIRST
     guess = 512 + int(4000.0 * (t_end - t_start))
-    for m in (min(guess, options.max_events), options.max_events):
+    m = min(guess, allowance)
+    while True:
         ev = _setup.event_buffers(m)
         info = _setup.info_array(K.I_SIZE)
         status = K.simulate_kernel(plant.P, C, T, options.pack(), plant.bound, catch_curve,
                                    x_init, v_init, t_start, t_end, t_out, out, *ev, info)
         if status != L.ST_MAX_EVENTS:
+            break
+        if m < allowance:
+            m = allowance
+        elif options.max_events is None:
+            m = grown_event_count(ev[0], t_start, t_end, options.max_steps)
+            if m == 0:
+                break
+        else:
             break
     n_out = int(info[L.I_NOUT])
     events = EventLog.from_buffers(int(info[L.I_NEVENTS]), *ev)

@@ -25,7 +25,7 @@ from .._records import EventLog, StateSample
 from ..control import Catch, KeyOnLaw
 from ..errors import ParameterError
 from ..params import Params
-from ..simulate import Plant, RunResult, SimulationOptions
+from ..simulate import EVENTS_FIRST, Plant, RunResult, SimulationOptions
 from ..target import TargetRegion
 from . import _kernel as DK
 
@@ -47,10 +47,12 @@ DigitalEventLog = EventLog
 class DigitalOptions(SimulationOptions):
     """Integrator and safety settings (SI units); as :class:`~emva.SimulationOptions`
     plus ``atol_i`` (A) for the coil currents, and a tighter default ``rtol``
-    (the hysteresis switches make many short segments)."""
+    (the hysteresis switches make many short segments). ``max_events`` is a fixed
+    bound of each call here (``None``: ``EVENTS_FIRST``)."""
 
     rtol: float = 1e-9
     atol_i: float = 1e-8
+    max_events: int | None = EVENTS_FIRST
 
 
 @dataclass(frozen=True)
@@ -268,7 +270,7 @@ class DigitalLoop:
         self._calls += 1
         out = np.zeros((t_out.size, DK.OUT_SIZE))
         rec = np.zeros((n_samples, DK.R_SIZE))
-        ev = _setup.event_buffers(self.options.max_events)
+        ev = _setup.event_buffers(self.options.max_events or EVENTS_FIRST)
         info = _setup.info_array(DK.I_SIZE)
         self._e_start, self._c_start = float(self.X[DK.X_ESUP]), float(self.X[DK.X_ECU])
         for i in (DK.I_TDET, DK.I_XDET, DK.I_VDET, DK.I_TSEAT, DK.I_VSEAT, DK.I_THELD,
