@@ -860,14 +860,14 @@ def simulate_kernel(P, C, T, O, bound, catch, x_init, v_init, t0, t_end, t_out, 
             # the slide on |v| = eps ends (rule 9): into the dead zone when the force
             # inside no longer pushes the speed out, else out of it
             v = s * C[C_EPS]
-            gi, go = dz_slide_parts(P, C, bound, x, s, eside)
+            gi, go = dz_slide_parts(P, C, bound, x, s, energy_side(C, P, x, v))
             if gi <= go:
                 dz = 1
                 log_kind = EV_DZ_IN
             else:
                 dz = 0
                 log_kind = EV_DZ_OUT
-                if law == LAW_ENERGY and go > 0.0:
+                if law == LAW_ENERGY and dz_slide_parts(P, C, bound, x, s, eside)[1] > 0.0:
                     # the braking side would still hold: E reached E* (the energy
                     # switch of the law, as at an EV_ENERGY event)
                     n_ev = log_event(ev_t, ev_kind, ev_x, ev_v, n_ev, t, EV_DZ_OUT, x, v)

@@ -46,16 +46,19 @@ EVENTS_FIRST = 200_000
 def grown_event_count(ev_t: np.ndarray, t_start: float, t_end: float,
                       max_steps: int) -> int:
     """The event count a run that filled the log ``ev_t`` needs to reach ``t_end`` at
-    the rate of the log's second half (at least twice the log, so the reruns cost at
-    most as much again as the last), or 0 when the events accumulate: the second half
-    took no time, or the events still to come at that rate exceed ``max_steps`` (each
-    takes at least one step, so such a run would end at the step budget anyway)."""
+    the rate of the log's last quarter (at least twice the log, so the reruns cost at
+    most as much again as the last), or 0 when the events accumulate: the last quarter
+    took no time or less than half the time of the one before (the events come ever
+    faster), or the events still to come at that rate exceed ``max_steps`` (each takes
+    at least one step, so such a run would end at the step budget anyway)."""
     m = ev_t.size
+    q = m // 4
     t_f = float(ev_t[m - 1])
-    span = t_f - float(ev_t[m // 2])
-    if not span > 0.0:
+    span = t_f - float(ev_t[m - 1 - q])
+    before = float(ev_t[m - 1 - q]) - float(ev_t[m - 1 - 2 * q])
+    if q == 0 or not (span > 0.0 and span >= 0.5 * before):
         return 0
-    more = (t_end - t_f) / span * (m - m // 2)
+    more = (t_end - t_f) / span * q
     if not m + more <= max_steps:
         return 0
     return int(max(2 * m, 1.25 * (m + more)))
