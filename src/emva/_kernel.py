@@ -44,6 +44,15 @@ a stop, the accumulation sum, the buffers). The contract, in numbered rules
    ``catch`` as the parameters of the soft-landing law
    (:func:`emva._landing_law.track_force`, continuous in ``(x, v)``),
    saturated to the coil bounds (:func:`catch_force`).
+9. Dead zone ``|v| <= eps`` (no control inside). When both sides of the
+   boundary ``v = s eps`` push the speed back onto it (inside, the spring
+   beats friction outwards; outside, the law's force, on its side ``E`` vs
+   ``E*`` and within the coil bound, pulls it back: only a braking law does),
+   the armature slides on it (Filippov): ``v = s eps`` under the equivalent
+   control ``u = k (x - x0) + Ff(s eps)``, logged as ``deadzone_slide``. The
+   slide ends where one side stops pushing (:func:`dz_slide_value`): into the
+   dead zone (``deadzone_in``) or out of it (``deadzone_out``, followed by the
+   law's ``energy_switch`` when ``E`` reached ``E*``).
 """
 
 import math
@@ -197,13 +206,15 @@ def friction_moving(P, s, v):
     made every step fail the error test down to a step-size underflow.)"""
     w = s * v
     if P[P_DELTA] == 1.0:
-        q = abs(w) / P[P_VS]
+        arg = -w / P[P_VS]
     else:
         q = abs(w / P[P_VS]) ** P[P_DELTA]
-    # far from v = 0 the Stribeck term is below 1e-17 of (Fs - Fc): skip exp
-    e = math.exp(-q) if q < 40.0 else 0.0
-    if w < 0.0:
-        e = 2.0 - e
+        arg = -q if w >= 0.0 else q
+    if arg <= 0.0:
+        # far from v = 0 the Stribeck term is below 1e-17 of (Fs - Fc): skip exp
+        e = math.exp(arg) if arg > -40.0 else 0.0
+    else:  # past the turn: the reflection
+        e = 2.0 - math.exp(-arg)
     return s * (P[P_FC] + (P[P_FS] - P[P_FC]) * e) + P[P_B] * v
 
 
