@@ -312,8 +312,8 @@ def test_a_catch_that_reverses_the_motion_within_the_step_floor_ends_held(
     # moving away at a few cm/s, turns within 1e-16 s, below the step floor (1e-15 s).
     # Every step crossed the turning point, where the Stribeck term was continued as
     # exp(|v / vs|^delta) (capped at e^50, 1e20 N): the error test failed down to the
-    # floor. Continued by its bounded reflection, the step passes the turn, which is
-    # located inside it; the armature is thrown on the stop and held there.
+    # floor. Its continuation saturated smoothly (bounded), the step passes the turn,
+    # which is located inside it; the armature is thrown on the stop and held there.
     p = emva.params.validate(raw)
     res = emva.keyon(p, gain, catch=True)
     traj = res.trajectory
@@ -329,7 +329,7 @@ def test_a_catch_that_reverses_the_motion_within_the_step_floor_ends_held(
 @pytest.mark.parametrize("delta", [0.1, 0.5, 1.0, 2.2, 6.0, 10.0])
 @pytest.mark.parametrize("s", [1, -1])
 def test_the_stribeck_term_past_the_turn_is_bounded_and_smooth(delta: float, s: int) -> None:
-    from emva._kernel import friction_moving
+    from emva._kernel import STRIBECK_PAST_TURN, friction_moving
 
     p = variant(friction__Fc=0.4, friction__Fs=1.0, friction__vs=1e-3, friction__b=0.0,
                 friction__delta=delta)
@@ -337,13 +337,17 @@ def test_the_stribeck_term_past_the_turn_is_bounded_and_smooth(delta: float, s: 
     vs, fc, fs = 1e-3, 0.4, 1.0
     w = np.concatenate([-np.logspace(-9, 3, 200), np.logspace(-9, 3, 200)])
     f = np.array([s * friction_moving(P, s, s * wi) for wi in w])  # the magnitude along s
-    # moving: the Stribeck curve; past the turn (w < 0): its reflection about Fs
     ahead = w > 0
-    np.testing.assert_allclose(f[ahead], fc + (fs - fc) * np.exp(-(w[ahead] / vs) ** delta),
-                               rtol=1e-12)
-    np.testing.assert_allclose(f[~ahead], 2 * fs - fc - (fs - fc)
-                               * np.exp(-(-w[~ahead] / vs) ** delta), rtol=1e-12)
-    assert np.all(f <= 2 * fs - fc) and np.all(f >= fc)
+    q = np.abs(w / vs) ** delta
+    # moving: the Stribeck curve
+    np.testing.assert_allclose(f[ahead], fc + (fs - fc) * np.exp(-q[ahead]), rtol=1e-12)
+    # past the turn: its continuation exp(q), the same while it is moderate ...
+    near = ~ahead & (q < math.log(18.0))
+    np.testing.assert_allclose(f[near], fc + (fs - fc) * np.exp(q[near]), rtol=1e-4)
+    # ... and bounded far beyond (it once reached e^50 (Fs - Fc))
+    assert np.all(f <= fc + (1.0 + STRIBECK_PAST_TURN) * (fs - fc)) and np.all(f >= fc)
+    far = ~ahead & (q > 20.0)
+    np.testing.assert_allclose(f[far], fc + (1.0 + STRIBECK_PAST_TURN) * (fs - fc), rtol=1e-12)
     # continuous at the turn, and with its slope for delta >= 1 (where it has one)
     h = 1e-9 * vs
     left, mid, right = (s * friction_moving(P, s, s * d) for d in (-h, 0.0, h))

@@ -190,6 +190,10 @@ I_SIZE = I_CORE_SIZE
 OUT_U = 2  # sample columns: x, v, then the applied force
 OUT_SIZE = 3
 DZ_SLIDE = 2  # dead-zone flag: 0 outside, 1 inside, 2 sliding on |v| = eps (rule 9)
+#: bound of the Stribeck term past a turning point, in units of its value at the turn
+#: (:func:`friction_moving`): with Fs <= 1e4 N, at most 1e7 N beyond the turn, far below
+#: a force that could reverse a motion of 1 g within the step floor
+STRIBECK_PAST_TURN = 1e3
 
 
 # -- model pieces --------------------------------------------------------------
@@ -199,11 +203,13 @@ def friction_moving(P, s, v):
     turning point evaluates it there before the turn is located).
 
     The Stribeck term ``e = exp(-|w / vs|^delta)`` (``w = s v``) is continued to
-    ``w < 0`` by its reflection ``2 - e`` about its value 1 at the turn: continuous
-    with its first derivative, and bounded by ``2 (Fs - Fc)``. (The analytic
-    continuation ``exp(|w / vs|^delta)`` grows without bound: under a force that
-    reverses the motion within a step shorter than the step floor, 1e-15 s, it
-    made every step fail the error test down to a step-size underflow.)"""
+    ``w < 0`` by ``exp(|w / vs|^delta)`` (analytic for delta = 1), saturated smoothly:
+    ``1 + M tanh((exp(|w / vs|^delta) - 1) / M)`` with ``M`` =
+    :data:`STRIBECK_PAST_TURN`, the same to 1e-4 while the term is below 18 times its
+    value at the turn, and bounded. (Unbounded, capped only at e^50, it made the steps
+    under a force that reverses the motion faster than the step floor, 1e-15 s, fail
+    the error test down to a step-size underflow: 1e20 N past the turn against a
+    catching coil's 1e11 N.)"""
     w = s * v
     if P[P_DELTA] == 1.0:
         arg = -w / P[P_VS]
@@ -213,8 +219,8 @@ def friction_moving(P, s, v):
     if arg <= 0.0:
         # far from v = 0 the Stribeck term is below 1e-17 of (Fs - Fc): skip exp
         e = math.exp(arg) if arg > -40.0 else 0.0
-    else:  # past the turn: the reflection
-        e = 2.0 - math.exp(-arg)
+    else:  # past the turn: the continuation, saturated smoothly
+        e = 1.0 + STRIBECK_PAST_TURN * math.tanh(math.expm1(arg) / STRIBECK_PAST_TURN)
     return s * (P[P_FC] + (P[P_FS] - P[P_FC]) * e) + P[P_B] * v
 
 
