@@ -141,6 +141,7 @@ def test_case_934_at_the_mass_bound_rests_where_static_friction_holds_the_spring
     case = json.loads((DATA / "limit_case_934.json").read_text())
     raw = {k: v for k, v in case["params"].items() if k != "meta"}
     raw["plant"]["m"] = 1e-3
+    raw["target"]["rv"] = 1e-3  # drawn at 0.27 mm/s, below the velocity radius's bound
     params = emva.params.validate(raw)
     traj = emva.keyon(params, case["extra"]["K"], catch=case["extra"]["catch"]).trajectory
     # got max_events at m = 0.42 g: 100,000 impacts during the key-on

@@ -75,6 +75,23 @@ RULES: list[tuple[str, Mutation, str]] = [
     ("x_max-beyond-xM", {"plant.x_max": 7.5e-3}, "plant.x_max"),
     ("r-negative", {"impact.r": -0.1}, "impact.r"),
     ("r-above-one", {"impact.r": 1.01}, "impact.r"),
+    # physical bounds (the reasons are in the keys' docs), each just outside
+    ("sample-period-below-1us", {"sensor.sample_period": 0.9e-6}, "sensor.sample_period"),
+    ("quantum-below-1nm", {"sensor.quantum": 0.5e-9}, "sensor.quantum"),
+    ("kickoff-time-below-1us", {"control.kickoff_time": 0.9e-6}, "control.kickoff_time"),
+    ("kickoff-time-1e-300", {"control.kickoff_time": 1e-300}, "control.kickoff_time"),
+    ("rx-below-a-thousandth-of-the-stroke", {"target.rx": 6.4e-6}, "target.rx"),
+    ("rv-below-1mm-per-s", {"target.rv": 0.9e-3}, "target.rv"),
+    ("coil-R-below-1mohm", {"coil.R": 0.9e-3}, "coil.R"),
+    ("inductance-below-10uH", {"coil.L_leak": 1e-6, "coil.L_c": 1e-8}, "coil.L_leak"),
+    ("band-crossed-in-under-1us", {"coil.band": 0.013}, "coil.band"),
+    ("band-under-1us-at-1000V", {"coil.V": 1000.0, "coil.band": 1.0, "coil.outer_band": 2.0},
+     "coil.band"),
+    ("cutoff-below-1Hz", {"sensor.filter_cutoff": 0.9}, "sensor.filter_cutoff"),
+    ("order-6-cutoff-below-a-300th-of-the-rate",
+     {"sensor.filter_order": 6, "sensor.filter_cutoff": 47.0}, "sensor.filter_cutoff"),
+    ("order-3-cutoff-below-a-10000th-of-the-rate",
+     {"sensor.filter_order": 3, "sensor.filter_cutoff": 1.4}, "sensor.filter_cutoff"),
 ]
 
 
@@ -127,6 +144,11 @@ SET_RULES = [
     ("plant.x_max=0.007", "plant.x_max"), ("impact.r=1.5", "impact.r"),
     ("impact.r=-0.5", "impact.r"), ("plant.k=1" + "0" * 400, "plant.k"),
     ("plant.m=heavy", "plant.m"), ("friction.Fc", "friction.Fc"),
+    ("sensor.sample_period=0.9e-6", "sensor.sample_period"),
+    ("sensor.quantum=0.5e-9", "sensor.quantum"), ("control.kickoff_time=1e-300", "control"),
+    ("target.rx=6.4e-6", "target.rx"), ("target.rv=0.9e-3", "target.rv"),
+    ("coil.R=0.9e-3", "coil.R"), ("coil.band=0.013", "coil.band"),
+    ("sensor.filter_cutoff=0.9", "sensor.filter_cutoff"),
 ]
 
 
@@ -138,6 +160,36 @@ def test_cli_rejects_a_bad_override(override: str, key: str,
     check_cli_error(code, err, key)
     with pytest.raises(emva.ParameterError):
         emva.load_params(overrides=[override])
+
+
+def test_a_tiny_inductance_names_both_of_its_keys(capsys: pytest.CaptureFixture[str]) -> None:
+    # L(g) = L_leak + L_c / (g + L_g0) at the widest gap, 1e-6 + 1e-8 / 7.72e-3 H
+    code = cli_main(["keyon", "--digital", "--set", "coil.L_leak=1e-6",
+                     "--set", "coil.L_c=1e-8"])
+    _, err = capsys.readouterr()
+    check_cli_error(code, err, "coil.L_leak")
+    assert "coil.L_c" in err
+    # a valve with a wider stroke has its widest gap, and so its least inductance, further out
+    wide = {"plant.xM": 0.02, "plant.x_min": 1e-3, "plant.x_max": 0.019,
+            "target.x_open": 0.018, "target.x_closed": 2e-3}
+    with pytest.raises(emva.ParameterError, match="g = 0.019"):
+        emva.load_params(overrides={**wide, "coil.L_leak": 0.0, "coil.L_c": 2e-7})
+    # 2e-7 / (0.019 + 1e-3) = 10 uH: just inside (with a band the current takes 1 us to cross)
+    assert emva.load_params(overrides={**wide, "coil.L_leak": 1e-9, "coil.L_c": 2e-7,
+                                       "coil.band": 0.6, "coil.outer_band": 0.8})
+
+
+def test_the_hysteresis_band_bound_scales_with_the_coil() -> None:
+    # 2 band L / V >= 1 us: four times the inductance allows a quarter of the band
+    p = preset()
+    g = max(p["plant.x_max"], p["plant.xM"] - p["plant.x_min"])
+    for l_leak, volts in [(0.2e-3, 12.0), (0.8e-3, 12.0), (0.2e-3, 48.0)]:
+        l_min = l_leak + p["coil.L_c"] / (g + p["coil.L_g0"])
+        least = 1e-6 * volts / (2 * l_min)
+        base = {"coil.L_leak": l_leak, "coil.V": volts, "coil.outer_band": 0.5}
+        assert p.replace({**base, "coil.band": least * 1.001})["coil.band"] > least
+        with pytest.raises(emva.ParameterError, match="coil.band"):
+            p.replace({**base, "coil.band": least * 0.999})
 
 
 def test_console_command_exit_status_and_one_line(tmp_path: Path) -> None:
@@ -288,3 +340,49 @@ def test_garbage_overrides_raise_parameter_error_only(text: str) -> None:
         emva.load_params(overrides=[text])
     except emva.ParameterError as exc:
         assert "\n" not in str(exc)
+
+
+# -- just inside the physical bounds the simulators run to an answer ----------------
+
+RUN_LIMITS = {"max_steps", "max_events", "step_size_underflow"}
+SMALL_VALVE = {"plant.m": 0.05, "plant.k": 4e4, "plant.xM": 4e-3, "plant.x_min": 0.2e-3,
+               "plant.x_max": 3.8e-3, "friction.Fc": 2.0, "friction.Fs": 5.0,
+               "magnet.Imax": 6.0, "control.catch_current": 6.0, "control.kickoff_force": 8.0,
+               "target.x_open": 3.6e-3, "target.x_closed": 0.4e-3, "target.rx": 0.2e-3}
+
+
+def just_inside(p: emva.Params) -> dict[str, dict[str, Any]]:
+    """Overrides at (or a hair inside) each physical bound of ``p``'s valve."""
+    stroke = p["plant.x_max"] - p["plant.x_min"]
+    wide = max(p["plant.x_max"], p["plant.xM"] - p["plant.x_min"])
+    l_min = p["coil.L_leak"] + p["coil.L_c"] / (wide + p["coil.L_g0"])
+    return {
+        "sample_period": {"sensor.sample_period": 1e-6},
+        "quantum": {"sensor.quantum": 1e-9},
+        "kickoff_time": {"control.kickoff_time": 1e-6},
+        "rx_rv": {"target.rx": 1.0001e-3 * stroke, "target.rv": 1e-3},
+        "R": {"coil.R": 1e-3},
+        # 10 uH at the widest gap, with the band the current then takes 1 us to cross
+        "inductance": {"coil.L_leak": 1e-5, "coil.L_c": 0.0, "coil.band": 0.61,
+                       "coil.outer_band": 0.8},
+        "band": {"coil.band": 1.001e-6 * p["coil.V"] / (2 * l_min),
+                 "coil.outer_band": 4e-6 * p["coil.V"] / (2 * l_min)},
+        "cutoff_order_6": {"sensor.filter_order": 6,
+                           "sensor.filter_cutoff": 1.001 / (300 * p["sensor.sample_period"])},
+        "cutoff_1Hz": {"sensor.filter_cutoff": 1.0},
+    }
+
+
+@pytest.mark.parametrize("valve", ["preset", "small"])
+def test_sets_just_inside_the_physical_bounds_run_to_an_answer(valve: str) -> None:
+    base = preset() if valve == "preset" else preset().replace(SMALL_VALVE)
+    for name, changes in just_inside(base).items():
+        p = base.replace(changes)
+        law = emva.KeyOnLaw.from_params(p)
+        runs = {"simulate": emva.simulate(p, law, t_end=0.1),
+                "keyon": emva.keyon(p, p["control.K"], catch=True).trajectory,
+                "digital": emva.digital_keyon(p, p["control.K"]).trajectory}
+        for kind, traj in runs.items():
+            assert traj.status not in RUN_LIMITS, (name, kind, traj.status)
+            assert math.isfinite(traj.final["x"]) and math.isfinite(traj.final["v"])
+            assert p["plant.x_min"] <= traj.final["x"] <= p["plant.x_max"], (name, kind)

@@ -51,8 +51,13 @@ def valves(draw: st.DrawFn) -> emva.Params:
     c["law"] = draw(st.sampled_from(["paper", "energy"]))
     c["kickoff_direction"] = draw(st.sampled_from(["open", "closed"]))
     c["kickoff_pulses"] = draw(st.sampled_from([1, 2]))
-    imax = raw["magnet"]["Imax"]  # the coil's bands below the current limit
-    raw["coil"] = {"band": 0.05 * imax, "outer_band": 0.1 * imax}
+    # the coil's bands below the current limit; a coil for a smaller current has more
+    # turns, its inductance growing as 1 / Imax^2 at equal ampere-turns (so the current
+    # still takes over 1 us to cross the band, the schema's bound)
+    imax = raw["magnet"]["Imax"]
+    turns2 = max(1.0, 18.0 / imax) ** 2
+    raw["coil"] = {"band": 0.05 * imax, "outer_band": 0.1 * imax,
+                   "L_leak": min(0.2e-3 * turns2, 10.0), "L_c": min(2e-6 * turns2, 1.0)}
     span = p["x_max"] - p["x_min"]
     raw["target"] = {"x_open": p["x_max"] - 0.2 * span * draw(unit),
                      "x_closed": p["x_min"] + 0.2 * span * draw(unit),

@@ -174,10 +174,14 @@ def step_status(t, h, last, n_steps, n_rej, max_steps):
 
 @nb.njit(cache=True, inline="always")
 def clamp_step(t, h, h_max, t_next):
-    """``(h, last)``: the step bounded by ``h_max`` and ending on the time event ``t_next``."""
+    """``(h, last)``: the step bounded by ``h_max`` and ending on the time event ``t_next``.
+
+    A step that would stop short of the event by less than the underflow threshold ends
+    on it: the remainder would be a step of a few ulps whose successor underflows.
+    """
     if h > h_max:
         h = h_max
-    if t + h >= t_next:
+    if t + h >= t_next - 1e-15 * max(1.0, abs(t)):
         return t_next - t, True
     return h, False
 

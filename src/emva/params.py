@@ -71,18 +71,24 @@ class Key:
     kind: type = float
     required_if: tuple[str, str] | None = None  # (key, value): required only then
     hint: str = ""
+    least_nonzero: float | None = None  # 0 (off) or at least this: (0, least) is refused
 
     def allowed(self) -> str:
         if self.choices is not None:
             return "one of " + ", ".join(repr(c) for c in self.choices)
         if self.kind is str:
             return "a string"
-        lo = "-inf" if self.lo is None else f"{self.lo:g}"
+        if self.least_nonzero is not None:
+            return "0 or " + self._interval(self.least_nonzero, False)
+        return self._interval(self.lo, self.lo_open)
+
+    def _interval(self, lo: float | None, lo_open: bool) -> str:
+        lo_text = "-inf" if lo is None else f"{lo:g}"
         hi = "inf" if self.hi is None else f"{self.hi:g}"
-        left = "(" if (self.lo is None or self.lo_open) else "["
+        left = "(" if (lo is None or lo_open) else "["
         right = ")" if (self.hi is None or self.hi_open) else "]"
         unit = "" if self.unit in ("", "-") else f" {self.unit}"
-        return f"a finite number in {left}{lo}, {hi}{right}{unit}"
+        return f"a finite number in {left}{lo_text}, {hi}{right}{unit}"
 
 
 def _k(name: str, unit: str, doc: str, **kw: Any) -> Key:
@@ -90,6 +96,15 @@ def _k(name: str, unit: str, doc: str, **kw: Any) -> Key:
 
 
 _MM = "lengths are in metres: did you give millimetres?"
+
+# Physical bounds that involve several keys (checked after the single-key ranges; the
+# reasons are in the keys' docs)
+RX_MIN_OF_STROKE = 1e-3  # target.rx / (x_max - x_min)
+L_MIN = 1e-5  # H, coil inductance at the widest gap
+SWITCH_RAMP_MIN = 1e-6  # s, 2 band L / V: the fastest crossing of the hysteresis band
+# sample rate / filter_cutoff at most, by filter order: the direct-form coefficients of a
+# Butterworth low-pass lose its poles near z = 1 to rounding (error about 1e-16 / w^n)
+RATE_PER_CUTOFF_MAX = {3: 1e4, 4: 3e3, 5: 1e3, 6: 300.0}
 
 SCHEMA: dict[str, tuple[Key, ...]] = {
     "meta": (
@@ -149,8 +164,10 @@ SCHEMA: dict[str, tuple[Key, ...]] = {
            default="paper", choices=("paper", "energy"), kind=str),
         _k("eps", "m/s", "Dead-zone half width on the velocity (0 = ideal law).",
            default=0.0, lo=0, hi=10),
-        _k("kickoff_time", "s", "Duration of each kick-off pulse (0 = no kick-off).",
-           default=1.0e-3, lo=0, hi=1),
+        _k("kickoff_time", "s", "Duration of each kick-off pulse (0 = no kick-off). "
+           "Otherwise at least 1 us: a coil current rises in tens of microseconds or more, so a "
+           "shorter pulse moves nothing, and a pulse of 1e-300 s ends where it starts (a step "
+           "size underflow).", default=1.0e-3, lo=0, hi=1, least_nonzero=1e-6),
         _k("kickoff_force", "N", "Force requested during a kick-off pulse.",
            default=20.0, lo=0, hi=1e4),
         _k("kickoff_direction", "", "Direction of the first pulse.",
@@ -168,39 +185,59 @@ SCHEMA: dict[str, tuple[Key, ...]] = {
            default=6.45e-3, lo=0, hi=0.1, lo_open=True, hint=_MM),
         _k("x_closed", "m", "Centre of the target region at the closed stop (Omega_c).",
            default=0.55e-3, lo=0, hi=0.1, lo_open=True, hint=_MM),
-        _k("rx", "m", "Position radius of the target ellipse.", default=0.4e-3, lo=0, hi=0.1,
-           lo_open=True, hint=_MM),
-        _k("rv", "m/s", "Velocity radius of the target ellipse.", default=0.1, lo=0, hi=100,
-           lo_open=True),
+        _k("rx", "m", "Position radius of the target ellipse. At least 1/1000 of the stroke "
+           "x_max - x_min: a position sensor over the stroke resolves about 1/4096 of it, so a "
+           "narrower region is one the loop cannot tell it is in.", default=0.4e-3, lo=0,
+           hi=0.1, lo_open=True, hint=_MM),
+        _k("rv", "m/s", "Velocity radius of the target ellipse. At least 1 mm/s: valves seat "
+           "at 0.01 to 0.5 m/s, and a speed estimated from position readings is not resolved "
+           "to better than millimetres per second.", default=0.1, lo=1e-3, hi=100),
         _k("t_max", "s", "Largest admissible key-on time.", default=0.1, lo=0, hi=100,
            lo_open=True),
     ),
     "coil": (
-        _k("R", "ohm", "Resistance of each coil.", default=0.5, lo=0, hi=100, lo_open=True),
+        _k("R", "ohm", "Resistance of each coil. At least 1 mohm: a coil of tens to hundreds "
+           "of copper turns has tenths of an ohm or more, and with R near 1e-300 ohm the coil's "
+           "rest-time relaxation towards V/R (1e300 A) loses the current to rounding.",
+           default=0.5, lo=1e-3, hi=100),
         _k("L_leak", "H", "Gap-independent (leakage) part of the coil inductance "
-           "L(g) = L_leak + L_c / (g + L_g0).", default=0.2e-3, lo=0, hi=10),
+           "L(g) = L_leak + L_c / (g + L_g0). L_leak and L_c together: the smallest "
+           "inductance, at the widest gap of the stroke, is at least 10 uH (an actuator coil "
+           "around an iron core has millihenries; with nanohenries the current follows the "
+           "supply within nanoseconds and runs end at max_steps).", default=0.2e-3, lo=0,
+           hi=10),
         _k("L_c", "H m", "Gap-dependent inductance coefficient (2 a of the inverse-square "
-           "law would be the linear-magnetics value; see docs/digital.md).", default=2.0e-6,
-           lo=0, hi=1),
+           "law would be the linear-magnetics value; see docs/digital.md). With L_leak: the "
+           "inductance at the widest gap is at least 10 uH.", default=2.0e-6, lo=0, hi=1),
         _k("L_g0", "m", "Gap offset of the inductance law.", default=1.0e-3, lo=0, hi=0.1,
            hint=_MM),
         _k("V", "V", "Supply (battery) voltage of the coil drivers.", default=12.0, lo=0,
            hi=1000, lo_open=True),
         _k("band", "A", "Inner hysteresis band (half width): supply on below iref - band, "
-           "freewheel above iref + band.", default=0.25, lo=0, hi=100, lo_open=True),
+           "freewheel above iref + band. Wide enough that the current, rising at most at V / L "
+           "(L at the widest gap), takes at least 1 us to cross it (2 band L / V >= 1 us): a "
+           "hysteresis driver's power switches toggle at tens to hundreds of kHz, and a "
+           "narrower band switches every few nanoseconds (runs end at max_steps).",
+           default=0.25, lo=0, hi=100, lo_open=True),
         _k("outer_band", "A", "Outer hysteresis band: reverse voltage above iref + outer_band "
-           "(must exceed band).", default=0.5, lo=0, hi=100, lo_open=True),
+           "(must exceed band, which bounds it from below).", default=0.5, lo=0, hi=100,
+           lo_open=True),
     ),
     "sensor": (
-        _k("sample_period", "s", "Period of the digital control task (zero-order hold).",
-           default=70e-6, lo=0, hi=0.01, lo_open=True),
+        _k("sample_period", "s", "Period of the digital control task (zero-order hold). At "
+           "least 1 us: engine control units run the task every 50 to 1000 us and a dedicated "
+           "FPGA controller every few microseconds; every sample is an event of the run, so a "
+           "nanosecond period ends at max_steps within milliseconds.", default=70e-6,
+           lo=1e-6, hi=0.01),
         _k("bandwidth", "Hz", "First-order bandwidth of the position sensor "
            "(0 = ideal sensor, no lag).", default=37e3, lo=0, hi=1e9),
         _k("noise_std", "m", "Standard deviation of the Gaussian noise on each reading.",
            default=2.0e-6, lo=0, hi=1e-3, hint=_MM),
         _k("quantum", "m", "Quantisation step of the reading (0 = none); default "
-           "10 mm / 4096, a 12-bit converter over the sensor range.",
-           default=10e-3 / 4096, lo=0, hi=1e-3, hint=_MM),
+           "10 mm / 4096, a 12-bit converter over the sensor range. Otherwise at least 1 nm, "
+           "finer than any position sensor resolves: below about 1e-200 m the reading over "
+           "its step overflows and every reading is wrong.",
+           default=10e-3 / 4096, lo=0, hi=1e-3, hint=_MM, least_nonzero=1e-9),
         _k("range", "m", "Measuring range of the sensor, from 0; readings are clipped to it.",
            default=10e-3, lo=0, hi=1, lo_open=True, hint=_MM),
         _k("offset", "m", "Sensor reading minus x (mounting offset).", default=0.0,
@@ -211,7 +248,12 @@ SCHEMA: dict[str, tuple[Key, ...]] = {
            "estimator (0 = plain backward difference).", default=2,
            choices=(0, 1, 2, 3, 4, 5, 6), kind=int),
         _k("filter_cutoff", "Hz", "Cut-off frequency of the velocity estimator's low-pass "
-           "(below the Nyquist frequency).", default=1000.0, lo=0, hi=1e6, lo_open=True),
+           "(below the Nyquist frequency). At least 1 Hz, below any valve's motion; and from "
+           "the third order on, at least 1/10000 (order 3), 1/3000 (4), 1/1000 (5) or 1/300 "
+           "(6) of the sample rate 1/sample_period: estimators sample 5 to 50 times faster "
+           "than the cut-off, and a high-order Butterworth filter much slower than its "
+           "samples is numerically unstable (order 6 at 1/3000 diverges; near 1e-300 Hz the "
+           "design fails).", default=1000.0, lo=1.0, hi=1e6),
         _k("eps_sigmas", "-", "Dead-zone width in standard deviations of the estimated "
            "velocity's noise, used when no eps is given.", default=3.0, lo=0, hi=100),
     ),
@@ -413,6 +455,7 @@ def _check_value(section: str, key: Key, value: Any) -> Any:
     value = float(value)
     bad = (
         (key.lo is not None and (value < key.lo or (key.lo_open and value == key.lo)))
+        or (key.least_nonzero is not None and 0 < value < key.least_nonzero)
         or (key.hi is not None and (value > key.hi or (key.hi_open and value == key.hi)))
     )
     if bad:
@@ -522,6 +565,12 @@ def _cross_checks(v: dict[str, dict[str, Any]], source: str) -> None:
             raise ParameterError(
                 f"target.{name} = {t[name]:g} m lies outside the stroke "
                 f"[{p['x_min']:g}, {p['x_max']:g}] m")
+    stroke = p["x_max"] - p["x_min"]
+    if t["rx"] < RX_MIN_OF_STROKE * stroke:
+        raise ParameterError(
+            f"target.rx = {t['rx']:g} m: the target radius must be at least 1/1000 of the "
+            f"stroke plant.x_max - plant.x_min = {stroke:g} m, i.e. "
+            f"{RX_MIN_OF_STROKE * stroke:g} m (finer than a position sensor resolves)")
     m = v["magnet"]
     if m["law"] == "table" and not m["table"]:
         raise ParameterError("magnet.table: missing CSV path (required when magnet.law = 'table')")
@@ -542,12 +591,37 @@ def _digital_checks(v: dict[str, dict[str, Any]]) -> None:
         raise ParameterError(
             "coil.L_leak = 0: with L_c = 0 or L_g0 = 0 the inductance is zero or unbounded; "
             "give a positive L_leak, or positive L_c and L_g0")
+    # the smallest inductance is at the widest gap either coil sees: x for the upper
+    # coil, xM - x for the lower one
+    p = v["plant"]
+    g_wide = max(p["x_max"], p["xM"] - p["x_min"])
+    l_min = co["L_leak"] + co["L_c"] / (g_wide + co["L_g0"])
+    if l_min < L_MIN:
+        raise ParameterError(
+            f"coil.L_leak + coil.L_c / (g + coil.L_g0) = {l_min:g} H at the widest gap "
+            f"g = {g_wide:g} m: the coil inductance must be at least {L_MIN:g} H "
+            f"(raise coil.L_leak or coil.L_c)")
+    ramp = 2.0 * co["band"] * l_min / co["V"]
+    if ramp < SWITCH_RAMP_MIN:
+        need = SWITCH_RAMP_MIN * co["V"] / (2.0 * l_min)
+        raise ParameterError(
+            f"coil.band = {co['band']:g} A: the current crosses the band in 2 band L / V "
+            f"= {ramp:.3g} s (L = {l_min:g} H at the widest gap, coil.V = {co['V']:g} V); "
+            f"at least {SWITCH_RAMP_MIN:g} s is needed: widen the band to {need:.3g} A or more")
     if se["seed"] < 0:
         raise ParameterError(f"sensor.seed = {se['seed']}: expected an integer >= 0")
     if se["filter_order"] > 0 and se["filter_cutoff"] >= 0.5 / se["sample_period"]:
         raise ParameterError(
             f"sensor.filter_cutoff = {se['filter_cutoff']:g} Hz must be below the Nyquist "
             f"frequency 1/(2 sensor.sample_period) = {0.5 / se['sample_period']:g} Hz")
+    ratio = RATE_PER_CUTOFF_MAX.get(se["filter_order"])
+    if ratio is not None and se["filter_cutoff"] * ratio * se["sample_period"] < 1.0:
+        least = 1.0 / (ratio * se["sample_period"])
+        raise ParameterError(
+            f"sensor.filter_cutoff = {se['filter_cutoff']:g} Hz: a low-pass of order "
+            f"sensor.filter_order = {se['filter_order']} needs at least 1/{ratio:g} of the "
+            f"sample rate 1/sensor.sample_period, i.e. {least:.4g} Hz (slower, its "
+            f"coefficients are numerically unstable); raise the cut-off or lower the order")
 
 
 # -- loading ---------------------------------------------------------------
