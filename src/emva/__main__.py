@@ -1,0 +1,7 @@
+"""``python -m emva``: the ``emva`` command."""
+
+import sys
+
+from _emva_entry import main
+
+sys.exit(main())
