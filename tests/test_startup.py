@@ -4,7 +4,8 @@ Each check runs in a fresh interpreter and reads its ``sys.modules``:
 ``import emva`` loads no kernel (nothing is compiled or read from Numba's
 cache before a simulation is asked for), ``emva --help`` and ``emva params
 show`` load neither Numba nor SciPy, and the first simulation does load the
-kernel (so the check could fail).
+kernel (so the check could fail). A Ctrl-C at any moment of the command's
+loading ends in one line and status 130, never a traceback.
 """
 
 from __future__ import annotations

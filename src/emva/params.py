@@ -197,8 +197,9 @@ SCHEMA: dict[str, tuple[Key, ...]] = {
     ),
     "coil": (
         _k("R", "ohm", "Resistance of each coil. At least 1 mohm: a coil of tens to hundreds "
-           "of copper turns has tenths of an ohm or more, and with R near 1e-300 ohm the coil's "
-           "rest-time relaxation towards V/R (1e300 A) loses the current to rounding.",
+           "of copper turns has tenths of an ohm or more, and with R near 1e-300 ohm the "
+           "closed-form relaxation of a resting coil towards V/R (1e300 A) rounds its "
+           "current to 0.",
            default=0.5, lo=1e-3, hi=100),
         _k("L_leak", "H", "Gap-independent (leakage) part of the coil inductance "
            "L(g) = L_leak + L_c / (g + L_g0). L_leak and L_c together: the smallest "
@@ -235,8 +236,8 @@ SCHEMA: dict[str, tuple[Key, ...]] = {
            default=2.0e-6, lo=0, hi=1e-3, hint=_MM),
         _k("quantum", "m", "Quantisation step of the reading (0 = none); default "
            "10 mm / 4096, a 12-bit converter over the sensor range. Otherwise at least 1 nm, "
-           "finer than any position sensor resolves: below about 1e-200 m the reading over "
-           "its step overflows and every reading is wrong.",
+           "finer than any position sensor resolves: below about 1e-21 m a reading's count "
+           "of steps overflows a 64-bit integer and every reading is wrong.",
            default=10e-3 / 4096, lo=0, hi=1e-3, hint=_MM, least_nonzero=1e-9),
         _k("range", "m", "Measuring range of the sensor, from 0; readings are clipped to it.",
            default=10e-3, lo=0, hi=1, lo_open=True, hint=_MM),
