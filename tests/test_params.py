@@ -360,6 +360,9 @@ def just_inside(p: emva.Params) -> dict[str, dict[str, Any]]:
         "sample_period": {"sensor.sample_period": 1e-6},
         "quantum": {"sensor.quantum": 1e-9},
         "kickoff_time": {"control.kickoff_time": 1e-6},
+        # the first step (1 us) stopped one ulp short of the pulse's end, and the step
+        # after that ulp-long one underflowed (got step_size_underflow in all three runs)
+        "kickoff_time_one_ulp_above": {"control.kickoff_time": math.nextafter(1e-6, 1.0)},
         "rx_rv": {"target.rx": 1.0001e-3 * stroke, "target.rv": 1e-3},
         "R": {"coil.R": 1e-3},
         # 10 uH at the widest gap, with the band the current then takes 1 us to cross
