@@ -130,7 +130,8 @@ def run(n: int, seed: int, seconds: float = math.inf, sets: frozenset[int] = fro
                     dump.mkdir(parents=True, exist_ok=True)
                     (dump / f"set_{done}_{kind}.json").write_text(
                         json.dumps(case, indent=1, default=float))
-    return {"n": done, "seed": seed, "refused_draws": refused,
+    return {"n": done, "seed": seed, "sets_run": sorted(sets) if sets else None,
+            "refused_draws": refused,
             "status_counts": {k: dict(v) for k, v in counts.items()},
             "crashes": len(crashes), "crash_examples": crashes[:3],
             "same_instant_repeats": same_instant,
@@ -155,7 +156,9 @@ def main() -> int:
     if args.json:
         print(json.dumps(res, indent=2, default=float))
         return 0
-    print(f"{res['n']} random valid valves (seed {res['seed']}, {res['refused_draws']} draws "
+    which = (f"sets {', '.join(map(str, res['sets_run']))} of {res['n']}" if res["sets_run"]
+             else str(res["n"]))
+    print(f"{which} random valid valves (seed {res['seed']}, {res['refused_draws']} draws "
           f"refused by the validation), {res['seconds']:.0f} s")
     for kind, c in res["status_counts"].items():
         print(f"  {kind:8s} " + ", ".join(f"{k} {v}" for k, v in sorted(c.items())))

@@ -153,8 +153,9 @@ def test_case_934_at_the_mass_bound_rests_where_static_friction_holds_the_spring
     assert same_instant_repeats(traj.events) == 0
 
 
-# -- random valid valves of the schema that once ended at a limit (seed 1 of
-# benchmarks/random_valves.py; `--seed 1 --sets N` reruns set N) ------------------------
+# -- random valid valves of the schema that once ended at a limit: set N of seed 1 of
+# benchmarks/random_valves.py as it was drawn then (written out in full here: a bound
+# added later may renumber the draw) -----------------------------------------------------
 
 #: set 3171: energy law with a dead zone eps = 1.9 mm/s, braking outside it (E > E*)
 #: while the spring pushes the speed out inside it
