@@ -79,8 +79,10 @@ def test_ctrl_c_while_the_command_loads_is_one_line_and_status_130(delay: float)
     # Python's import-time log on stderr; the command then still loads NumPy, SciPy
     # and Numba's cache for a second or more.
     env = dict(os.environ, PYTHONPROFILEIMPORTTIME="1")
+    # --quiet: on a loaded machine the command may already be running at the last delay,
+    # and its progress line is not what is checked here
     proc = subprocess.Popen([*_console_command(), "keyon", "--K", "22", "--digital",
-                             "--workers", "1"], stdout=subprocess.DEVNULL,
+                             "--workers", "1", "--quiet"], stdout=subprocess.DEVNULL,
                             stderr=subprocess.PIPE, text=True, env=env,
                             start_new_session=True)
     lines: list[str] = []
