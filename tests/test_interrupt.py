@@ -114,30 +114,33 @@ def test_monte_carlo_interrupted_then_resumed_gives_the_same_numbers(tmp_path):
     (tmp_path / "d.toml").write_text(DIST)
     store = tmp_path / "mc.parquet"
     parts = tmp_path / "mc.parquet.partial"
-    args = ["robustness", "montecarlo", "d.toml", "--K", "20", "23", "--samples", "160",
-            "--chunk", "4", "--out", str(store), "--json"]
+    # long enough (about 8,000 key-ons) that the interrupt lands mid-run on any machine:
+    # with 160 samples the whole run once finished before the interrupt arrived
+    n, chunk = 4000, 20
+    args = ["robustness", "montecarlo", "d.toml", "--K", "20", "23", "--samples", str(n),
+            "--chunk", str(chunk), "--out", str(store), "--json"]
     proc = _start(args + ["--workers", "2"], tmp_path)
     _wait_for(lambda: len(list(parts.glob("samples-*.parquet"))) >= 6, proc)
     _interrupt(proc, group=True)
     finished = len(list(parts.glob("samples-*.parquet")))
-    assert 6 <= finished < 40 and not store.exists()
+    assert 6 <= finished < n // chunk and not store.exists()
 
     resumed = subprocess.run(EMVA + args + ["--workers", "2", "--quiet"], cwd=tmp_path,
                              capture_output=True, text=True, timeout=300)
     assert resumed.returncode == 0, resumed.stderr
     assert resumed.stderr == ""
     got = json.loads(resumed.stdout)
-    assert got["resumed"] == 4 * finished and got["computed"] == 160 - 4 * finished
+    assert got["resumed"] == chunk * finished and got["computed"] == n - chunk * finished
     assert store.exists() and not parts.exists()
 
     params = emva.load_params()
     dists, _ = load_distributions(tmp_path / "d.toml", params)
-    whole = monte_carlo(params, dists, [20.0, 23.0], samples=160, seed=11, chunk=4)
+    whole = monte_carlo(params, dists, [20.0, 23.0], samples=n, seed=11, chunk=chunk)
     assert [g["p"] for g in got["gains"]] == whole.probability.tolist()
     import pyarrow.parquet as pq
 
     table = pq.read_table(store).to_pydict()
-    assert table["sample"] == np.repeat(np.arange(160), 2).tolist()
+    assert table["sample"] == np.repeat(np.arange(n), 2).tolist()
     np.testing.assert_array_equal(np.asarray(table["t_k"]), whole.t_k.ravel())
     np.testing.assert_array_equal(np.asarray(table["friction.Fc"]),
                                   np.repeat(whole.samples["friction.Fc"], 2))
