@@ -103,8 +103,9 @@ def test_report_interrupted(tmp_path, moment, group, twice):
 
 
 def test_long_keyon_list_interrupted(tmp_path):
-    # 1,600 gains: several seconds of work, so the run cannot end before the interrupt
-    gains = [f"{k:g}" for k in np.arange(14.0, 30.0, 0.01)]
+    # 800 gains (the command takes at most 1,000): seconds of work, so the run cannot
+    # end before the interrupt
+    gains = [f"{k:g}" for k in np.arange(14.0, 30.0, 0.02)]
     proc = _start(["keyon", "--K", *gains, "--workers", "2", "--json"], tmp_path)
     _wait_for(lambda: len(psutil.Process(proc.pid).children()) >= 2, proc)
     time.sleep(0.5)
